@@ -1,0 +1,15 @@
+"""lowdisc: low-discrepancy samplers for Mitsuba 3, and the study of what they cost.
+
+``lowdisc.sequences`` holds the sequence math (numpy and Dr.Jit), ``lowdisc.metrics`` the
+discrepancy and image-error measures, ``lowdisc.mitsuba`` the Mitsuba plugins. After
+``mi.set_variant(...)``, call ``lowdisc.register()`` (again after any variant change) so
+that scenes can say ``<sampler type="sobol">``.
+"""
+
+__version__ = "0.1.0"
+
+
+def register(variant: str | None = None) -> None:
+    """Register every lowdisc plugin for the active Mitsuba variant (or set ``variant``)."""
+    from . import mitsuba as plugins
+    plugins.register(variant)

@@ -1,0 +1,67 @@
+"""Low-discrepancy sequences and point sets, as pure functions of integers.
+
+One module per family (the paper's section 3, plus Halton and the two baselines):
+
+=============  ===============================================  =======================
+name           construction                                     module
+=============  ===============================================  =======================
+``sobol``      Sobol' with Joe-Kuo direction numbers            ``sobol``
+``gfsr``       Lewis-Payne GFSR, the paper's initialisation     ``gfsr``
+``lattice``    good lattice points (n/N, {n g / N}), Korobov    ``lattice``
+``hammersley`` (n/N, Phi_2(n), Phi_3(n), ...)                   ``hammersley``
+``halton``     (Phi_2(n), Phi_3(n), Phi_5(n), ...)              ``halton``
+``random``     counter-based hash, reproducible by seed         ``pseudorandom``
+``jittered``   one uniform point per stratum                    ``jittered``
+=============  ===============================================  =======================
+
+The radical inverses Phi_b that Hammersley and Halton share live in ``radical_inverse``.
+
+Two forms of every family, computed by the same code:
+
+- ``points(name, n, dim, scramble, seed)``: the classic n x dim point set (numpy, float64 in
+  [0, 1)), for analysis and tests.
+- the per-pixel form that the Mitsuba samplers use. Each family module that backs a
+  sampler defines ``SCRAMBLES`` (accepted values), ``DEFAULT_SCRAMBLE`` (the best choice
+  for rendering), ``EXTENSIBLE`` (True for sequences, False for point sets that depend on
+  n), ``check_count(n, **params) -> n`` (validates a per-pixel sample count, raising
+  ValueError that names the parameter and the allowed values), and
+  ``pixel_words(j, pair, n, scramble, key, **params) -> (w0, w1)``: the two 32-bit words
+  (binary fractions) of dimension pair ``pair`` of sample ``j`` of a pixel whose seed word
+  is ``key``. ``j``, ``pair`` and ``key`` are numpy uint32 arrays or Dr.Jit UInt32 arrays
+  (``pair`` may also be a Python int); the result is of the same kind. ``arrays.to_float32``
+  turns words into kernel floats in [0, 1).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+
+NAMES = ("sobol", "gfsr", "lattice", "hammersley", "halton", "random", "jittered")
+_MODULE = {"sobol": "sobol", "gfsr": "gfsr", "lattice": "lattice",
+           "hammersley": "hammersley", "halton": "halton",
+           "random": "pseudorandom", "jittered": "jittered"}
+
+
+def family(name: str):
+    """The module that implements sequence ``name``."""
+    if name not in _MODULE:
+        raise ValueError(f"unknown sequence {name!r}; choose one of {', '.join(NAMES)}")
+    return importlib.import_module(f"{__name__}.{_MODULE[name]}")
+
+
+def points(name: str, n: int, dim: int = 2, scramble: str = "none", seed: int = 0,
+           **options) -> np.ndarray:
+    """The first ``n`` points of sequence ``name`` in ``dim`` dimensions.
+
+    Returns float64, shape (n, dim), every value in [0, 1). ``scramble`` is the family's
+    randomisation (``"none"`` is the plain construction; see each module for the others);
+    ``seed`` keys the randomisation. Extra ``options`` go to the family (e.g.
+    ``generator=`` for ``lattice``, ``trinomial=`` for ``gfsr``).
+    """
+    if int(n) != n or n < 0:
+        raise ValueError(f"n must be a non-negative integer, got {n!r}")
+    if int(dim) != dim or dim < 1:
+        raise ValueError(f"dim must be a positive integer, got {dim!r}")
+    return family(name).points(int(n), int(dim), scramble, seed, **options)

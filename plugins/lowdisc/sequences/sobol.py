@@ -1,0 +1,230 @@
+"""Sobol' sequence in base 2 with Joe-Kuo direction numbers.
+
+Point i, dimension d, as a 32-bit binary fraction: the XOR of the direction numbers
+V[d][k] over the set bits k of i (Sobol' 1967; Bratley and Fox 1988, the ``sobseq`` the
+paper used). That is a pure function of (i, d), so the same code gives random access in a
+Mitsuba kernel and, in numpy, whole blocks at once by doubling: for i < 2^k,
+x(i + 2^k) = x(i) XOR V[k].
+
+Order: we use the natural order i = 0, 1, 2, ...; SciPy's ``qmc.Sobol`` emits the same
+points in Gray-code order (its point i is our point i XOR (i >> 1)). The two agree as sets
+on every aligned block of 2^m points; ``points(..., order="gray")`` gives SciPy's order.
+SciPy keeps 30 bits, we keep 32; for i < 2^30 the values agree exactly.
+
+Randomisations (``scramble``): ``"none"``; ``"xor"``, a random digital shift per dimension;
+``"owen"``, hash-based nested uniform scrambling per dimension (``hashing``). Independently,
+``shuffle=True`` permutes the index with the nested shuffle, which maps every aligned block
+of 2^m indices onto an aligned block of 2^m indices, so every 2^m-prefix stays a net.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from . import arrays, hashing
+
+MAX_DIM = 1024
+BITS = 32
+SCRAMBLES = ("none", "xor", "owen")
+_DATA = Path(__file__).with_name("data") / "new-joe-kuo-6.21201-first1024.txt"
+
+
+@lru_cache(maxsize=1)
+def _joe_kuo_rows() -> list[tuple[int, int, list[int]]]:
+    rows = []
+    for line in _DATA.read_text().splitlines():
+        if not line or line.startswith("#") or line.startswith("d "):
+            continue
+        d, s, a, *m = map(int, line.split())
+        rows.append((s, a, m))
+    return rows
+
+
+@lru_cache(maxsize=8)
+def direction_numbers(ndim: int = MAX_DIM) -> np.ndarray:
+    """V[d, k] (uint32, shape (ndim, 32)): the k-th direction number of dimension d."""
+    if not 1 <= ndim <= MAX_DIM:
+        raise ValueError(f"ndim must be in 1..{MAX_DIM}, got {ndim}")
+    v = np.zeros((ndim, BITS), dtype=np.uint64)
+    v[0] = [1 << (BITS - 1 - k) for k in range(BITS)]
+    for d, (s, a, m_init) in enumerate(_joe_kuo_rows()[: ndim - 1], start=1):
+        m = list(m_init)
+        for k in range(s, BITS):
+            # m_k = 2 a_1 m_{k-1} ^ 4 a_2 m_{k-2} ^ ... ^ 2^s m_{k-s} ^ m_{k-s}
+            new = m[k - s] ^ (m[k - s] << s)
+            for j in range(1, s):
+                if (a >> (s - 1 - j)) & 1:
+                    new ^= m[k - j] << j
+            m.append(new)
+        v[d] = [m[k] << (BITS - 1 - k) for k in range(BITS)]
+    out = v.astype(np.uint32)
+    out.setflags(write=False)
+    return out
+
+
+def _check_dim(dim: int) -> None:
+    if not 0 <= dim < MAX_DIM:
+        raise ValueError(f"Sobol dimension must be in 0..{MAX_DIM - 1}, got {dim}")
+
+
+def words(index, dim: int, bits: int = BITS):
+    """Unscrambled Sobol words of dimension ``dim`` for ``index`` (numpy or Dr.Jit).
+
+    ``bits`` bounds the index (index < 2^bits): inside a kernel that unrolls only as many
+    conditional XORs as the sample count needs.
+    """
+    _check_dim(dim)
+    if dim == 0:
+        return arrays.brev(index) if bits >= BITS else arrays.brev(index & ((1 << bits) - 1))
+    v = direction_numbers(dim + 1)[dim]
+    if arrays.is_jit(index):
+        import drjit as dr
+        x = type(index)(0)
+        for k in range(bits):
+            x = x ^ dr.select((index & (1 << k)) != 0, int(v[k]), 0)
+        return x
+    index = arrays.u32(index)
+    x = np.zeros(index.shape, dtype=np.uint32)
+    for k in range(bits):
+        x ^= np.where((index >> np.uint32(k)) & 1 == 1, v[k], np.uint32(0))
+    return x
+
+
+def block_words(n: int, dims, start: int = 0) -> np.ndarray:
+    """Words of points start .. start+n-1 (numpy, shape (n, len(dims))), generated fast.
+
+    Uses x(i + 2^k) = x(i) ^ V[k] for i < 2^k, and x(s + i) = x(s) ^ x(i) when s is a
+    multiple of a power of two above n; any other start falls back to random access.
+    """
+    dims = list(dims)
+    for d in dims:
+        _check_dim(d)
+    if n < 0 or start < 0 or start + n > 1 << BITS:
+        raise ValueError(f"need 0 <= start, 0 <= n and start + n <= 2^32; got start={start}, n={n}")
+    out = np.empty((n, len(dims)), dtype=np.uint32)
+    if n == 0:
+        return out
+    m = max(0, (n - 1).bit_length())
+    if start % (1 << m):
+        idx = np.arange(start, start + n, dtype=np.uint64).astype(np.uint32)
+        for c, d in enumerate(dims):
+            out[:, c] = words(idx, d)
+        return out
+    v = direction_numbers(max(dims) + 1)
+    col = np.empty(1 << m, dtype=np.uint32)
+    for c, d in enumerate(dims):
+        col[0] = 0
+        for k in range(m):
+            col[1 << k: 2 << k] = col[: 1 << k] ^ v[d, k]
+        if start:
+            col ^= words(np.array([start], dtype=np.uint32), d)[0]
+        out[:, c] = col[:n]
+    return out
+
+
+def scramble_words(x, dim: int, scramble: str, seed):
+    """Apply randomisation ``scramble`` to words of dimension ``dim``, keyed by ``seed``."""
+    if scramble == "none":
+        return x
+    key = hashing.hash_words(seed, dim, 0x50B0)
+    if scramble == "xor":
+        return hashing.digital_shift(x, key)
+    if scramble == "owen":
+        return hashing.nested_uniform_scramble(x, key)
+    raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+
+
+def shuffle_index(index, seed):
+    """Nested index shuffle: aligned blocks of 2^m indices map onto aligned blocks."""
+    return hashing.nested_uniform_scramble(index, hashing.hash_words(seed, 0x5A0F))
+
+
+def gray(index):
+    """Gray code of ``index``: SciPy's point ``index`` is our point ``gray(index)``."""
+    return index ^ (index >> 1)
+
+
+def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+           shuffle: bool = False, order: str = "natural", start: int = 0) -> np.ndarray:
+    """The first ``n`` points (from ``start``) in ``dim`` dimensions, float64 in [0, 1)."""
+    if scramble not in SCRAMBLES:
+        raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+    if order not in ("natural", "gray"):
+        raise ValueError(f"order must be 'natural' or 'gray', not {order!r}")
+    if not 1 <= dim <= MAX_DIM:
+        raise ValueError(f"dim must be in 1..{MAX_DIM}, got {dim}")
+    if order == "natural" and not shuffle:
+        w = block_words(n, range(dim), start)
+    else:
+        idx = np.arange(start, start + n, dtype=np.uint64).astype(np.uint32)
+        if order == "gray":
+            idx = gray(idx)
+        if shuffle:
+            idx = shuffle_index(idx, seed)
+        w = np.stack([words(idx, d) for d in range(dim)], axis=1) if n else \
+            np.empty((0, dim), dtype=np.uint32)
+    if scramble != "none":
+        for d in range(dim):
+            w[:, d] = scramble_words(w[:, d], d, scramble, seed)
+    return arrays.to_float64(w)
+
+
+# --- the per-pixel form used by the Mitsuba sampler (contract in sequences/__init__.py) ---
+
+DEFAULT_SCRAMBLE = "owen"
+EXTENSIBLE = True
+
+
+def check_count(n: int, **params) -> int:
+    """Any count works (a prefix of the sequence); only powers of two give a (0, m, 2)-net."""
+    return n
+
+
+def index_bits(n: int) -> int:
+    """Bits that indices below ``n`` need (at least 1)."""
+    return max(1, (int(n) - 1).bit_length())
+
+
+def _randomise(w, scramble: str, key):
+    if scramble == "owen":
+        return hashing.nested_uniform_scramble(w, key)
+    return hashing.digital_shift(w, key)
+
+
+def pixel_words(j, pair, n: int, scramble: str, key, *, bits: int | None = None, **params):
+    """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
+
+    Every pair reads the 2D (0, 2)-sequence formed by Sobol dimensions 0 and 1, through a
+    nested shuffle of the index within [0, 2^bits) and a per-coordinate scramble, both keyed
+    by (pixel, pair). This is padding (Kollig and Keller 2002, Burley 2020): each pair is as
+    well stratified as the pixel position, and pairs are decorrelated by their independent
+    shuffles. The shuffle keeps aligned blocks, so the first 2^m samples of a pixel form an
+    aligned 2^m block of the sequence: a (0, m, 2)-net in every pair. ``bits`` (default:
+    enough for ``n``) bounds the indices, j < 2^bits; kernels unroll that many XORs.
+
+    With ``scramble == "none"``, pair 0 (the position in the pixel) keeps the natural order,
+    so a pixel's samples are exactly the first Sobol points, identical in every pixel (the
+    paper's set-up); later pairs use fixed, pixel-independent shuffles so that they are not
+    copies of the first.
+    """
+    bits = index_bits(n) if bits is None else bits
+    if scramble not in SCRAMBLES:
+        raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+    if scramble == "none":
+        pk = hashing.hash_words(pair, 0xD1CE)
+        i = _shuffle_low(j, pk, bits)
+        if not (isinstance(pair, int) and pair != 0):
+            i = j if isinstance(pair, int) else arrays.select(pair == 0, j, i)
+        return words(i, 0, bits), words(i, 1, bits)
+    pk = hashing.hash_combine(key, pair)
+    i = _shuffle_low(j, pk ^ 0x1, bits)
+    return (_randomise(words(i, 0, bits), scramble, pk ^ 0x2),
+            _randomise(words(i, 1, bits), scramble, pk ^ 0x3))
+
+
+def _shuffle_low(j, key, bits: int):
+    """Nested shuffle of the low ``bits`` bits of j (a bijection of [0, 2^bits))."""
+    return hashing.nested_uniform_scramble(j << (BITS - bits), key) >> (BITS - bits)
