@@ -194,7 +194,8 @@ def _randomise(w, scramble: str, key):
     return hashing.digital_shift(w, key)
 
 
-def pixel_words(j, pair, n: int, scramble: str, key, *, bits: int | None = None, **params):
+def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
+                **params):
     """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
 
     Every pair reads the 2D (0, 2)-sequence formed by Sobol dimensions 0 and 1, through a
@@ -202,15 +203,16 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, bits: int | None = None,
     by (pixel, pair). This is padding (Kollig and Keller 2002, Burley 2020): each pair is as
     well stratified as the pixel position, and pairs are decorrelated by their independent
     shuffles. The shuffle keeps aligned blocks, so the first 2^m samples of a pixel form an
-    aligned 2^m block of the sequence: a (0, m, 2)-net in every pair. ``bits`` (default:
-    enough for ``n``) bounds the indices, j < 2^bits; kernels unroll that many XORs.
+    aligned 2^m block of the sequence: a (0, m, 2)-net in every pair. ``capacity``
+    (default ``n``) bounds the indices a pixel will ever use (j < capacity, e.g. the cap of
+    progressive rendering); kernels unroll ceil(log2(capacity)) conditional XORs.
 
     With ``scramble == "none"``, pair 0 (the position in the pixel) keeps the natural order,
     so a pixel's samples are exactly the first Sobol points, identical in every pixel (the
     paper's set-up); later pairs use fixed, pixel-independent shuffles so that they are not
     copies of the first.
     """
-    bits = index_bits(n) if bits is None else bits
+    bits = index_bits(n if capacity is None else max(n, capacity))
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
     if scramble == "none":
