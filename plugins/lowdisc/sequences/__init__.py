@@ -25,15 +25,21 @@ Two forms of every family, computed by the same code:
   for rendering), ``EXTENSIBLE`` (True for sequences, False for point sets that depend on
   n), ``check_count(n, **params) -> n`` (validates a per-pixel sample count, raising
   ValueError that names the parameter and the allowed values), and
-  ``pixel_words(j, pair, n, scramble, key, *, capacity=None, **params) -> (w0, w1)``:
-  the two 32-bit words (binary fractions) of dimension pair ``pair`` of sample ``j`` of a
-  pixel whose seed word is ``key``, in a pixel of ``n`` samples (``capacity`` >= n bounds
-  the sample indices of sequences that a pixel may extend into, e.g. in progressive
-  rendering; point sets have j < n). Pair 0 is the position in the pixel; later pairs
-  must be decorrelated from it and from each other (each module documents how), and with
-  ``scramble == "none"`` the result is deterministic and identical in every pixel. ``j``, ``pair`` and ``key`` are numpy uint32 arrays or Dr.Jit UInt32 arrays
-  (``pair`` may also be a Python int); the result is of the same kind. ``arrays.to_float32``
-  turns words into kernel floats in [0, 1).
+  ``pixel_words(j, pair, n, scramble, key, *, capacity=None, pixel=0, **params)
+  -> (w0, w1)``: the two 32-bit words (binary fractions) of dimension pair ``pair`` of
+  sample ``j`` of a pixel whose seed word is ``key``, in a pixel of ``n`` samples
+  (``capacity`` >= n bounds the sample indices of sequences that a pixel may extend into,
+  e.g. in progressive rendering; point sets have j < n). Pair 0 is the position in the
+  pixel; later pairs must be decorrelated from it and from each other (each module
+  documents how). ``j``, ``pair``, ``key`` and ``pixel`` are numpy uint32 arrays or Dr.Jit
+  UInt32 arrays (``pair`` and ``pixel`` may also be Python ints); the result is of the
+  same kind. ``arrays.to_float32`` turns words into kernel floats in [0, 1).
+
+  With ``scramble == "none"`` the result is deterministic and follows the paper: a
+  *sequence* (sobol, gfsr, halton) gives pixel number ``pixel`` the next consecutive
+  block of one global sequence (the paper's Table 3 discrepancies are reproduced only this
+  way: each pixel took the next N points), while a *point set* (lattice, hammersley) gives
+  every pixel the same N points.
 """
 
 from __future__ import annotations

@@ -38,6 +38,8 @@ def mix32(x):
 
 def hash_combine(h, v):
     """Hash of the pair (h, v); a bijection in each argument for the other fixed."""
+    if isinstance(v, (int, np.integer)):
+        v = word(v, like=h)
     return mix32(h + (v + 1) * GOLDEN)
 
 

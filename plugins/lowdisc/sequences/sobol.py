@@ -80,16 +80,12 @@ def words(index, dim: int, bits: int = BITS):
     if dim == 0:
         return arrays.brev(index) if bits >= BITS else arrays.brev(index & ((1 << bits) - 1))
     v = direction_numbers(dim + 1)[dim]
-    if arrays.is_jit(index):
-        import drjit as dr
-        x = type(index)(0)
-        for k in range(bits):
-            x = x ^ dr.select((index & (1 << k)) != 0, int(v[k]), 0)
-        return x
-    index = arrays.u32(index)
-    x = np.zeros(index.shape, dtype=np.uint32)
+    if not arrays.is_jit(index):
+        index = arrays.u32(index)
+    x = index & 0
     for k in range(bits):
-        x ^= np.where((index >> np.uint32(k)) & 1 == 1, v[k], np.uint32(0))
+        # (0 - bit) is all ones when bit k is set: a branch-free conditional XOR.
+        x = x ^ ((0 - ((index >> k) & 1)) & int(v[k]))
     return x
 
 
@@ -195,7 +191,7 @@ def _randomise(w, scramble: str, key):
 
 
 def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
-                **params):
+                pixel=0, **params):
     """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
 
     Every pair reads the 2D (0, 2)-sequence formed by Sobol dimensions 0 and 1, through a
@@ -207,10 +203,12 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     (default ``n``) bounds the indices a pixel will ever use (j < capacity, e.g. the cap of
     progressive rendering); kernels unroll ceil(log2(capacity)) conditional XORs.
 
-    With ``scramble == "none"``, pair 0 (the position in the pixel) keeps the natural order,
-    so a pixel's samples are exactly the first Sobol points, identical in every pixel (the
-    paper's set-up); later pairs use fixed, pixel-independent shuffles so that they are not
-    copies of the first.
+    With ``scramble == "none"`` (the paper's set-up) the pixels read one global sequence:
+    pixel ``pixel`` owns the aligned block of indices [pixel * 2^bits, (pixel + 1) * 2^bits)
+    in natural order, so with 2^m samples each pixel's positions form a (0, m, 2)-net, and
+    pixels differ. Later pairs use fixed, pixel-independent shuffles within the block so
+    that they are not copies of the first. Indices wrap modulo 2^32 (images beyond 2^32
+    samples repeat blocks).
     """
     bits = index_bits(n if capacity is None else max(n, capacity))
     if scramble not in SCRAMBLES:
@@ -220,7 +218,8 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
         i = _shuffle_low(j, pk, bits)
         if not (isinstance(pair, int) and pair != 0):
             i = j if isinstance(pair, int) else arrays.select(pair == 0, j, i)
-        return words(i, 0, bits), words(i, 1, bits)
+        block = pixel << bits
+        return words(block | i, 0), words(block | i, 1)
     pk = hashing.hash_combine(key, pair)
     i = _shuffle_low(j, pk ^ 0x1, bits)
     return (_randomise(words(i, 0, bits), scramble, pk ^ 0x2),

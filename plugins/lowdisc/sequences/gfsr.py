@@ -1,0 +1,550 @@
+"""Lewis-Payne GFSR sequence: 32-bit words whose bit columns are one m-sequence, delayed.
+
+Lewis and Payne (1973), as Doi, Yamaguchi and Chiba (1997, section 3.2) use it. A bit
+sequence over GF(2) obeys the trinomial recurrence
+
+    b_k = b_{k-p} XOR b_{k-q}        (k >= p, 1 <= q < p),
+
+whose characteristic polynomial is c(x) = x^p + x^(p-q) + 1, the reciprocal of the
+trinomial x^p + x^q + 1 by which we name it: ``trinomial=(p, q)``. A polynomial and its
+reciprocal are primitive together, so when x^p + x^q + 1 is primitive the bits form an
+m-sequence of period 2^p - 1. Word i holds in bit j (j = 0 the most significant) the bit
+b_{i + d j}: every bit column is the same m-sequence delayed by d (Lewis and Payne ask for
+d > 100 p; the default is ``100 p + 1``). The columns inherit the recurrence, so the words
+obey u_i = u_{i-p} XOR u_{i-q}, and u_i 2^-32 is the fraction.
+
+Initial bits: b_0..b_{p-1} are the bits of mix32(1), mix32(2), ... (``hashing``), most
+significant first. Any nonzero fill gives a shift of the same m-sequence; a pseudo-random
+one rather than a single 1 keeps the top bit of the first words from being a run of zeros.
+
+Generation, not a matrix per number (the paper's slow method): squaring c(x) over GF(2)
+gives c(x)^(2^e) = c(x^(2^e)), so u_i = u_{i - 2^e p} XOR u_{i - 2^e q} for every e; with
+the largest lag that the words already made allow, each numpy XOR adds 2^e q words at once
+and a block of n words takes O(log n) array operations. Random access: the word sequence
+is annihilated by c, so u_i = XOR of the u_k (k < p) selected by the coefficients of
+x^i mod c(x) (square-and-multiply on Python ints used as bit vectors).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+from . import arrays, hashing
+
+BITS = 32
+MIN_DEGREE, MAX_DEGREE = 2, 4096
+DEFAULT_TRINOMIAL = (98, 27)   # a classic GFSR choice since Lewis and Payne (1973)
+R250 = (250, 103)              # Kirkpatrick and Stoll's R250 generator (1981)
+
+# Trinomials x^p + x^q + 1 that ``is_primitive_trinomial`` proves primitive (the tests
+# re-prove every entry). Other primitive trinomials are accepted when the proof succeeds.
+KNOWN_PRIMITIVE = ((7, 1), (7, 3), (31, 3), (31, 13), (89, 38), (98, 27), (127, 1),
+                   (127, 63), (250, 103), (521, 32), (607, 105), (1279, 418))
+
+# Prime factors of 2^p - 1 that Pollard's rho finds too slowly to redo on every run;
+# ``_mersenne_factors`` checks that they multiply to 2^p - 1 and pass the primality test.
+_STORED_FACTORS = {
+    250: (3, 11, 31, 251, 601, 1801, 4051, 229668251, 269089806001,
+          4710883168879506001, 5519485418336288303251),
+}
+
+
+def default_delay(p: int) -> int:
+    """The default column delay for degree ``p``: 100 p + 1, just above Lewis-Payne's 100 p."""
+    return 100 * int(p) + 1
+
+
+# --- polynomials over GF(2) as Python ints (bit k = coefficient of x^k) ---
+
+_SPREAD = [int("0".join(f"{b:08b}"), 2).to_bytes(2, "little")
+           for b in range(256)]
+
+
+def _square(a: int) -> int:
+    """a(x)^2: over GF(2) squaring spreads the coefficients to the even powers."""
+    data = a.to_bytes((a.bit_length() + 7) // 8, "little")
+    return int.from_bytes(b"".join([_SPREAD[b] for b in data]), "little")
+
+
+def _clmul(a: int, b: int) -> int:
+    r = 0
+    while b:
+        if b & 1:
+            r ^= a
+        a <<= 1
+        b >>= 1
+    return r
+
+
+def _reduce(a: int, p: int, q: int) -> int:
+    """a mod c(x), c = x^p + x^(p-q) + 1: x^p = x^(p-q) + 1 folds the high part down."""
+    mask = (1 << p) - 1
+    while a >> p:
+        h = a >> p
+        a = (a & mask) ^ h ^ (h << (p - q))
+    return a
+
+
+def _power_of_x(e: int, p: int, q: int) -> int:
+    """x^e mod c(x), left-to-right square-and-multiply."""
+    r = 1
+    for bit in bin(e)[2:]:
+        r = _reduce(_square(r), p, q)
+        if bit == "1":
+            r = _reduce(r << 1, p, q)
+    return r
+
+
+def _poly_gcd(a: int, b: int) -> int:
+    while b:
+        while a and a.bit_length() >= b.bit_length():
+            a ^= b << (a.bit_length() - b.bit_length())
+        a, b = b, a
+    return a
+
+
+# --- primality and factoring of 2^p - 1, for the order test ---
+
+_SMALL_PRIMES = tuple(n for n in range(2, 2000) if all(n % f for f in range(2, math.isqrt(n) + 1)))
+_MR_BASES = _SMALL_PRIMES[:24]
+
+
+def _is_prime(n: int) -> bool:
+    """Miller-Rabin with the first 24 prime bases: exact for n < 3.3e24 (the bases up to 41
+    suffice there, Sorenson and Webster 2015); beyond, no composite is known to pass."""
+    if n < 2:
+        return False
+    for f in _SMALL_PRIMES[:50]:
+        if n % f == 0:
+            return n == f
+    d, r = n - 1, 0
+    while d % 2 == 0:
+        d //= 2
+        r += 1
+    for a in _MR_BASES:
+        x = pow(a, d, n)
+        if x in (1, n - 1):
+            continue
+        for _ in range(r - 1):
+            x = x * x % n
+            if x == n - 1:
+                break
+        else:
+            return False
+    return True
+
+
+def _rho(n: int, budget: int) -> int | None:
+    """A nontrivial factor of the odd composite n by Pollard-Brent rho, or None."""
+    for c in range(1, 8):
+        y, r, q, g, steps = 2, 1, 1, 1, 0
+        x = ys = y
+        while g == 1:
+            x = y
+            for _ in range(r):
+                y = (y * y + c) % n
+            k = 0
+            while k < r and g == 1:
+                ys = y
+                for _ in range(min(128, r - k)):
+                    y = (y * y + c) % n
+                    q = q * abs(x - y) % n
+                g = math.gcd(q, n)
+                k += 128
+            steps += r
+            r *= 2
+            if steps > budget:
+                return None
+        if g == n:  # the batch overshot: step back one at a time
+            g = 1
+            while g == 1:
+                ys = (ys * ys + c) % n
+                g = math.gcd(abs(x - ys), n)
+        if g != n:
+            return g
+    return None
+
+
+def _mobius(n: int) -> int:
+    result, f = 1, 2
+    while f * f <= n:
+        if n % f == 0:
+            n //= f
+            if n % f == 0:
+                return 0
+            result = -result
+        f += 1
+    return -result if n > 1 else result
+
+
+def _cyclotomic_at_2(d: int) -> int:
+    num = den = 1
+    for e in range(1, d + 1):
+        if d % e == 0:
+            m = _mobius(d // e)
+            if m == 1:
+                num *= (1 << e) - 1
+            elif m == -1:
+                den *= (1 << e) - 1
+    return num // den
+
+
+@lru_cache(maxsize=None)
+def _mersenne_factors(p: int) -> tuple[int, ...] | None:
+    """The distinct primes dividing 2^p - 1, or None when they are not found quickly.
+
+    2^p - 1 is the product of the cyclotomic values Phi_d(2) over d | p, which splits it
+    into far smaller numbers before trial division and rho.
+    """
+    stored = _STORED_FACTORS.get(p)
+    if stored is not None:
+        product = 1
+        for f in stored:
+            product *= f
+        if product != (1 << p) - 1 or not all(_is_prime(f) for f in stored):
+            raise AssertionError(f"stored factors of 2^{p} - 1 are wrong")
+        return tuple(sorted(set(stored)))
+    found = set()
+    for d in range(1, p + 1):
+        if p % d:
+            continue
+        todo = [_cyclotomic_at_2(d)]
+        while todo:
+            n = todo.pop()
+            for f in _SMALL_PRIMES:
+                while n % f == 0:
+                    found.add(f)
+                    n //= f
+            if n == 1:
+                continue
+            if _is_prime(n):
+                found.add(n)
+                continue
+            f = _rho(n, budget=1 << 17)
+            if f is None:
+                return None
+            todo += [f, n // f]
+    return tuple(sorted(found))
+
+
+@lru_cache(maxsize=None)
+def is_primitive_trinomial(p: int, q: int) -> bool:
+    """True when x^p + x^q + 1 is primitive over GF(2) (1 <= q < p).
+
+    Irreducible by Rabin's test (x^(2^p) = x mod c, and gcd(x^(2^(p/r)) - x, c) = 1 for
+    each prime r | p), then of order 2^p - 1: x^((2^p - 1)/r) != 1 for each prime r of
+    2^p - 1. Raises ValueError when 2^p - 1 cannot be factored quickly enough to decide.
+    """
+    p, q = int(p), int(q)
+    if not (MIN_DEGREE <= p and 1 <= q < p):
+        raise ValueError(f"trinomial (p, q) needs p >= {MIN_DEGREE} and 1 <= q < p, got ({p}, {q})")
+    # We test c(x) = x^p + x^(p-q) + 1, the reciprocal: primitive exactly when x^p + x^q + 1 is.
+    c = (1 << p) | (1 << (p - q)) | 1
+    x_power = [2]  # x^(2^k) mod c for k = 0..p
+    for _ in range(p):
+        x_power.append(_reduce(_square(x_power[-1]), p, q))
+    if x_power[p] != 2:
+        return False
+    for r in (f for f in _SMALL_PRIMES if p % f == 0):
+        if _poly_gcd(c, x_power[p // r] ^ 2) != 1:
+            return False
+    factors = _mersenne_factors(p)
+    if factors is None:
+        raise ValueError(
+            f"cannot verify that trinomial ({p}, {q}) is primitive: 2^{p} - 1 was not factored "
+            f"in the work limit; use one of the known primitive trinomials {KNOWN_PRIMITIVE}")
+    order = (1 << p) - 1
+    return all(_power_of_x(order // r, p, q) != 1 for r in factors)
+
+
+def _params(trinomial, delay) -> tuple[int, int, int]:
+    """Validated (p, q, d)."""
+    try:
+        p, q = (int(v) for v in trinomial)
+        if (p, q) != tuple(trinomial):
+            raise TypeError
+    except (TypeError, ValueError):
+        raise ValueError(f"trinomial must be a pair of integers (p, q) naming x^p + x^q + 1, "
+                         f"e.g. one of {KNOWN_PRIMITIVE}; got {trinomial!r}") from None
+    if not (MIN_DEGREE <= p <= MAX_DEGREE and 1 <= q < p):
+        raise ValueError(f"trinomial (p, q) needs {MIN_DEGREE} <= p <= {MAX_DEGREE} and "
+                         f"1 <= q < p, got ({p}, {q}); known primitive: {KNOWN_PRIMITIVE}")
+    if not is_primitive_trinomial(p, q):
+        raise ValueError(f"trinomial ({p}, {q}): x^{p} + x^{q} + 1 is not primitive over GF(2); "
+                         f"choose a primitive one, e.g. one of {KNOWN_PRIMITIVE}")
+    d = default_delay(p) if delay is None else delay
+    if isinstance(d, bool) or int(d) != d or d < 1:
+        raise ValueError(f"delay must be a positive integer (default 100 p + 1), got {delay!r}")
+    d = int(d)
+    period = (1 << p) - 1
+    clash = next((k for k in range(1, BITS) if d * k % period == 0), None)
+    if clash is not None:
+        raise ValueError(f"delay {d} repeats a bit column: {clash} * delay is a multiple of the "
+                         f"period 2^{p} - 1; choose a delay with k * delay not divisible by "
+                         f"{period} for k = 1..{BITS - 1}")
+    return p, q, d
+
+
+# --- fast generation (numpy) ---
+
+def _recur(buf: np.ndarray, filled: int, p: int, q: int) -> None:
+    """Fill buf[filled:] from buf[:filled] (filled >= p) by x_i = x_{i-2^e p} ^ x_{i-2^e q}."""
+    total = len(buf)
+    while filled < total:
+        lag_p, lag_q = p, q
+        while lag_p * 2 <= filled:
+            lag_p, lag_q = lag_p * 2, lag_q * 2
+        # Entries i < filled + lag_q read only entries below filled: one vector XOR.
+        c = min(lag_q, total - filled)
+        np.bitwise_xor(buf[filled - lag_p: filled - lag_p + c],
+                       buf[filled - lag_q: filled - lag_q + c], out=buf[filled: filled + c])
+        filled += c
+
+
+def _fill(p: int) -> np.ndarray:
+    words = hashing.mix32(np.arange(1, (p + BITS - 1) // BITS + 1, dtype=np.uint32))
+    bits = np.unpackbits(words.astype(">u4").view(np.uint8))[:p]
+    if not bits.any():
+        bits[0] = 1
+    return bits
+
+
+def m_sequence(n: int, trinomial=DEFAULT_TRINOMIAL) -> np.ndarray:
+    """Bits b_0 .. b_{n-1} (uint8) of the trinomial's m-sequence from the documented fill."""
+    p, q, _ = _params(trinomial, None)
+    return _m_sequence(int(n), p, q)
+
+
+def _m_sequence(n: int, p: int, q: int) -> np.ndarray:
+    if n < 0:
+        raise ValueError(f"n must be a non-negative integer, got {n}")
+    buf = np.empty(max(n, p), dtype=np.uint8)
+    buf[:p] = _fill(p)
+    _recur(buf, p, p, q)
+    return buf[:n]
+
+
+@lru_cache(maxsize=None)
+def _initial_words(p: int, q: int, d: int) -> np.ndarray:
+    """u_0 .. u_{p-1} assembled from the bit columns b_{i + d j}."""
+    b = _m_sequence(p + d * (BITS - 1), p, q)
+    columns = b[np.arange(p)[:, None] + d * np.arange(BITS)[None, :]]
+    packed = np.packbits(columns, axis=1)  # big-endian: column 0 lands in the top bit
+    out = np.ascontiguousarray(packed).view(">u4").reshape(p).astype(np.uint32)
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=None)
+def _initial_ints(p: int, q: int, d: int) -> tuple[int, ...]:
+    return tuple(int(w) for w in _initial_words(p, q, d))
+
+
+def _jump_block(start: int, p: int, q: int, d: int) -> np.ndarray:
+    """u_start .. u_{start+p-1} by jump-ahead."""
+    c = (1 << p) | (1 << (p - q)) | 1
+    poly = _power_of_x(start, p, q)
+    rows = []
+    for _ in range(p):
+        rows.append(poly)
+        poly <<= 1
+        if poly >> p:
+            poly ^= c
+    nbytes = (p + 7) // 8
+    raw = np.frombuffer(b"".join(r.to_bytes(nbytes, "little") for r in rows), dtype=np.uint8)
+    select = np.unpackbits(raw.reshape(p, nbytes), axis=1, bitorder="little")[:, :p].astype(bool)
+    u0 = _initial_words(p, q, d)
+    return np.bitwise_xor.reduce(np.where(select, u0[None, :], np.uint32(0)), axis=1)
+
+
+def words(n: int, start: int = 0, *, trinomial=DEFAULT_TRINOMIAL, delay=None) -> np.ndarray:
+    """Words u_start .. u_{start+n-1} (numpy uint32); any start >= 0 (a jump, then XORs)."""
+    p, q, d = _params(trinomial, delay)
+    if int(n) != n or n < 0:
+        raise ValueError(f"n must be a non-negative integer, got {n!r}")
+    if int(start) != start or start < 0:
+        raise ValueError(f"start must be a non-negative integer, got {start!r}")
+    n, start = int(n), int(start)
+    buf = np.empty(max(n, p), dtype=np.uint32)
+    buf[:p] = _initial_words(p, q, d) if start == 0 else _jump_block(start, p, q, d)
+    _recur(buf, p, p, q)
+    return buf[:n]
+
+
+def word_at(i, *, trinomial=DEFAULT_TRINOMIAL, delay=None):
+    """Word u_i by jump-ahead: an int for an int ``i`` (any i >= 0), else a uint32 array."""
+    p, q, d = _params(trinomial, delay)
+    u0 = _initial_ints(p, q, d)
+
+    def one(k) -> int:
+        if int(k) != k or k < 0:
+            raise ValueError(f"i must be a non-negative integer, got {k!r}")
+        poly, w, t = _power_of_x(int(k), p, q), 0, 0
+        while poly:
+            if poly & 1:
+                w ^= u0[t]
+            poly >>= 1
+            t += 1
+        return w
+
+    if isinstance(i, (int, np.integer)):
+        return one(i)
+    flat = [one(k) for k in np.asarray(i, dtype=object).ravel()]
+    return np.array(flat, dtype=np.uint32).reshape(np.shape(i))
+
+
+# --- the classic point set ---
+
+SCRAMBLES = ("none", "xor", "owen")
+
+
+def scramble_words(x, dim: int, scramble: str, seed):
+    """Randomisation ``scramble`` of the words of coordinate ``dim``, keyed by ``seed``."""
+    if scramble == "none":
+        return x
+    key = hashing.hash_words(seed, dim, 0x6F5F)
+    if scramble == "xor":
+        return hashing.digital_shift(x, key)
+    if scramble == "owen":
+        return hashing.nested_uniform_scramble(x, key)
+    raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+
+
+def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+           trinomial=DEFAULT_TRINOMIAL, delay=None, start: int = 0) -> np.ndarray:
+    """Points start .. start+n-1 in ``dim`` dimensions, float64 in [0, 1).
+
+    Point i takes ``dim`` consecutive words, (u_{i dim}, ..., u_{i dim + dim - 1}), as
+    Doi et al. use the sequence. ``scramble``: ``"none"``; ``"xor"``, a random digital
+    shift per coordinate; ``"owen"``, hash-based nested uniform scrambling per coordinate.
+    """
+    if scramble not in SCRAMBLES:
+        raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+    if int(dim) != dim or dim < 1:
+        raise ValueError(f"dim must be a positive integer, got {dim!r}")
+    if int(n) != n or n < 0:
+        raise ValueError(f"n must be a non-negative integer, got {n!r}")
+    if int(start) != start or start < 0:
+        raise ValueError(f"start must be a non-negative integer, got {start!r}")
+    dim = int(dim)
+    w = words(int(n) * dim, int(start) * dim, trinomial=trinomial, delay=delay).reshape(-1, dim)
+    if scramble != "none":
+        for c in range(dim):
+            w[:, c] = scramble_words(w[:, c], c, scramble, seed)
+    return arrays.to_float64(w)
+
+
+# --- the per-pixel form used by the Mitsuba sampler (contract in sequences/__init__.py) ---
+
+# A digital shift maps every elementary interval onto one of the same shape, so it keeps
+# all of the GFSR set's equidistribution and makes each sample uniform, for one XOR. Owen
+# scrambling's extra variance reduction rests on (t, m, s)-net structure that GFSR lacks.
+DEFAULT_SCRAMBLE = "xor"
+EXTENSIBLE = True
+MAX_CAPACITY = 1 << 24  # points a pixel may index: the table then holds 2^25 words (128 MiB)
+
+_TABLES: dict[tuple[int, int, int, int], np.ndarray] = {}
+# Device copies for arrays.gather. Host tables are never evicted, so the data address in
+# its keys cannot be reused by another table.
+_DEVICE_TABLES: dict = {}
+
+
+def table_words(count: int, trinomial=DEFAULT_TRINOMIAL, delay=None) -> np.ndarray:
+    """The first ``count`` words u_0 .. u_{count-1} (read-only numpy uint32, cached)."""
+    p, q, d = _params(trinomial, delay)
+    if int(count) != count or count < 0:
+        raise ValueError(f"count must be a non-negative integer, got {count!r}")
+    key = (p, q, d, int(count))
+    table = _TABLES.get(key)
+    if table is None:
+        table = words(int(count), trinomial=(p, q), delay=d)
+        table.setflags(write=False)
+        _TABLES[key] = table
+    return table
+
+
+def check_count(n: int, **params) -> int:
+    """Any count 1..MAX_CAPACITY (a prefix of the sequence); validates the trinomial too."""
+    unknown = set(params) - {"trinomial", "delay"}
+    if unknown:
+        raise ValueError(f"gfsr takes the parameters trinomial and delay, not {sorted(unknown)}")
+    if isinstance(n, bool) or int(n) != n or not 1 <= n <= MAX_CAPACITY:
+        raise ValueError(f"sample count must be an integer in 1..{MAX_CAPACITY}, got {n!r}")
+    _params(params.get("trinomial", DEFAULT_TRINOMIAL), params.get("delay"))
+    return int(n)
+
+
+def index_bits(n: int) -> int:
+    """Bits that indices below ``n`` need (at least 1)."""
+    return max(1, (int(n) - 1).bit_length())
+
+
+def _shuffle_low(j, key, bits: int):
+    """Nested shuffle of the low ``bits`` bits of j (a bijection of [0, 2^bits))."""
+    return hashing.nested_uniform_scramble(j << (BITS - bits), key) >> (BITS - bits)
+
+
+MAX_STREAM_WORDS = 1 << 28  # the unrandomised global stream's table: at most 1 GiB
+
+
+def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
+                pixel=0, pixels: int = 1, trinomial=DEFAULT_TRINOMIAL, delay=None):
+    """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
+
+    Point i of the pixel sequence is (u_{2i}, u_{2i+1}), read from a table of the first
+    2^(bits+1) words, bits = ceil(log2(capacity)), (``table_words``; inside a kernel a
+    ``dr.gather`` from a device copy). Sample j reads point i = a nested shuffle of j
+    within [0, 2^bits) keyed by (pixel, pair), then each word gets the per-pair
+    randomisation ``scramble``: the padding of ``sobol.pixel_words``. The shuffle maps the
+    first 2^m samples of a pixel onto an aligned run of 2^m consecutive GFSR points, so a
+    pixel extended from 2^m to 2^(m+1) samples keeps its points and adds the adjacent run.
+
+    With ``scramble == "none"`` (the paper's set-up) the pixels read one global GFSR
+    stream: pixel ``pixel`` owns points [pixel * 2^bits, (pixel + 1) * 2^bits), pair 0 in
+    natural order and later pairs through fixed, pixel-independent shuffles of that block.
+    A kernel gathers from a table of the whole stream, 2 * pixels * 2^bits words for
+    ``pixels`` pixels (at most MAX_STREAM_WORDS); numpy callers get random access by
+    jump-ahead for any pixel number.
+    """
+    if scramble not in SCRAMBLES:
+        raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+    cap = n if capacity is None else capacity
+    if isinstance(cap, bool) or int(cap) != cap or not n <= cap <= MAX_CAPACITY:
+        raise ValueError(f"capacity must be an integer in n..{MAX_CAPACITY} (n = {n}), got {capacity!r}")
+    bits = index_bits(cap)
+    table = table_words(2 << bits, trinomial, delay)
+    pair_word = hashing.word(pair, like=j)
+    if scramble == "none":
+        i = _shuffle_low(j, hashing.hash_words(pair_word, 0x6F5E), bits)
+        if isinstance(pair, (int, np.integer)):
+            i = j if pair == 0 else i
+        else:
+            i = arrays.select(pair == 0, j, i)
+        g = (pixel << bits) | i
+        if not arrays.is_jit(g):
+            g = arrays.u32(g).astype(np.uint64) * 2
+            return (word_at(g, trinomial=trinomial, delay=delay),
+                    word_at(g + 1, trinomial=trinomial, delay=delay))
+        length = 2 * int(pixels) << bits
+        if length > MAX_STREAM_WORDS:
+            raise ValueError(
+                f"gfsr with scramble 'none' reads one global stream of 2 * pixels * "
+                f"2^ceil(log2(samples)) = {length} words, more than the {MAX_STREAM_WORDS} "
+                "allowed; render fewer pixels or samples, or use scramble 'xor' or 'owen'")
+        return _gather_point(table_words(length, trinomial, delay), g)
+    pk = hashing.hash_combine(key, pair_word)
+    i = _shuffle_low(j, pk ^ 0x11, bits)
+    w0, w1 = _gather_point(table, i)
+    if scramble == "owen":
+        return (hashing.nested_uniform_scramble(w0, pk ^ 0x12),
+                hashing.nested_uniform_scramble(w1, pk ^ 0x13))
+    return hashing.digital_shift(w0, pk ^ 0x12), hashing.digital_shift(w1, pk ^ 0x13)
+
+
+def _gather_point(table: np.ndarray, i):
+    first = i * 2
+    return (arrays.gather(table, first, _DEVICE_TABLES),
+            arrays.gather(table, first + 1, _DEVICE_TABLES))
