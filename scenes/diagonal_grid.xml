@@ -1,0 +1,58 @@
+<?xml version="1.0" encoding="utf-8"?>
+<!--
+  Diagonal grid: 1 within line_width/2 of the lines x + y = spacing m and x - y = spacing m,
+  else 0; defaults spacing = 16 px, line_width = 0.5 px (Doi, Yamaguchi and Chiba 1997,
+  section 4). Rendered so that each pixel is the pattern's average over its square: the
+  `diagonal_grid` texture (lowdisc.mitsuba.textures) is the radiance of an area emitter on
+  a rectangle that an orthographic film sees edge to edge, one bounce, box filter (each
+  sample counts only in its own pixel). Exact reference: lowdisc.references.diagonal_grid.
+
+  Geometry: the rectangle spans [-width, width] x [-height, height] in world x, y; the
+  sensor's film spans [-1, 1] x [-1/aspect, 1/aspect] in camera space, scaled by width,
+  the same region. The camera looks down -z with +y up, so film row 0 is the top (v = 1).
+
+  Load after mi.set_variant(...) and lowdisc.register(), e.g.
+  mi.load_file("scenes/diagonal_grid.xml", sampler="stratified", spp=16, width=128, height=128)
+-->
+<scene version="3.0.0">
+    <default name="sampler" value="independent"/>
+    <default name="spp" value="64"/>
+    <default name="width" value="512"/>
+    <default name="height" value="512"/>
+    <default name="spacing" value="16"/>
+    <default name="line_width" value="0.5"/>
+
+    <integrator type="path">
+        <integer name="max_depth" value="1"/>
+    </integrator>
+
+    <sensor type="orthographic">
+        <transform name="to_world">
+            <scale x="$width" y="$width"/>
+            <lookat origin="0, 0, 1" target="0, 0, 0" up="0, 1, 0"/>
+        </transform>
+        <sampler type="$sampler">
+            <integer name="sample_count" value="$spp"/>
+        </sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="$width"/>
+            <integer name="height" value="$height"/>
+            <string name="pixel_format" value="luminance"/>
+            <rfilter type="box"/>
+        </film>
+    </sensor>
+
+    <shape type="rectangle">
+        <transform name="to_world">
+            <scale x="$width" y="$height"/>
+        </transform>
+        <emitter type="area">
+            <texture type="diagonal_grid" name="radiance">
+                <integer name="width" value="$width"/>
+                <integer name="height" value="$height"/>
+                <float name="spacing" value="$spacing"/>
+                <float name="line_width" value="$line_width"/>
+            </texture>
+        </emitter>
+    </shape>
+</scene>
