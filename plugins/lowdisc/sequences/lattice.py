@@ -1,0 +1,399 @@
+"""Good lattice points: the rank-1 lattice p_k = (k/N, {k g / N}), k = 0..N-1.
+
+A generator g with gcd(g, N) = 1 makes every coordinate a permutation of {0, 1/N, ...,
+(N-1)/N}, so the set is an N-rooks pattern (Niederreiter 1992, ch. 5; the paper's section
+3 uses (N, g) = (16, 7) and (64, 13)). More dimensions use Korobov's form
+(k/N, {k g/N}, {k g^2/N}, ...). The set is a finite point set: changing N moves every
+point, so it cannot be extended.
+
+Words: coordinate value m/N (m = k g^d mod N) is stored as the smallest 24-bit binary
+fraction not below m/N, i.e. ceil(m 2^24 / N) << 8. For N <= 2^24 = ``MAX_POINTS`` that
+lies in [m/N, (m+1)/N), so the float32 (24-bit) and float64 forms put every point in its
+own row and column exactly; a plain floor(m 2^32 / N) would put some points a hair below
+m/N, in the neighbouring stratum, whenever N is not a power of two. For powers of two the
+words are exactly m/N. Intermediates need 48 bits: numpy uint64, or Dr.Jit UInt64 of the
+same backend.
+
+Randomisation: Cranley-Patterson rotation (``"shift"``), p -> {p + u} with u uniform; in
+32-bit fixed point that is a wrapping addition of one hashed word per coordinate. The
+per-pixel form (``pixel_words``) gives every dimension pair the 2D lattice; pairs after
+the first read it in a keyed pseudo-random order (``shuffle_index``, a Feistel network),
+so they are stratified like the pixel position but not correlated with it.
+
+Generators: ``best_generator(N, criterion)`` maximises the minimal toroidal distance
+(``"mindist"``: the shortest nonzero vector of the lattice, by Lagrange-Gauss reduction)
+or minimises the exact star discrepancy (``"discrepancy"``), ties to the smallest g.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from functools import lru_cache
+
+import numpy as np
+
+from . import arrays, hashing
+
+MAX_POINTS = 1 << 24
+# The discrepancy criterion evaluates the exact D* (an (N+1)^2 count table) of every
+# candidate generator: O(N^3) in all, a few seconds at this bound (then cached).
+DISCREPANCY_MAX_POINTS = 1024
+CRITERIA = ("mindist", "discrepancy")
+SCRAMBLES = ("none", "shift")
+FRACTION_BITS = 24
+
+_SHIFT_TAG = 0x1A77
+_PAD_TAG = 0x1A7D
+
+
+# --- validation -------------------------------------------------------------------------
+
+def _is_int(value) -> bool:
+    if isinstance(value, bool):
+        return False
+    try:
+        return int(value) == value
+    except (TypeError, ValueError):
+        return False
+
+
+def _check_n(n) -> int:
+    if not _is_int(n) or not 1 <= n <= MAX_POINTS:
+        raise ValueError(f"n (the lattice size N) must be an integer in 1..{MAX_POINTS} "
+                         f"(2^24), got {n!r}")
+    return int(n)
+
+
+def _check_generator(generator, n: int) -> int:
+    top = max(1, n - 1)
+    if not _is_int(generator) or not 1 <= generator <= top:
+        raise ValueError(f"generator must be an integer in 1..{top} for N = {n}, "
+                         f"got {generator!r}")
+    g = int(generator)
+    if math.gcd(g, n) != 1:
+        raise ValueError(f"generator must be coprime with N = {n} (gcd(g, N) = 1); "
+                         f"gcd({g}, {n}) = {math.gcd(g, n)}")
+    return g
+
+
+def _check_criterion(criterion, n: int) -> str:
+    if criterion not in CRITERIA:
+        raise ValueError(f"criterion must be one of {', '.join(map(repr, CRITERIA))}, "
+                         f"got {criterion!r}")
+    if criterion == "discrepancy" and n > DISCREPANCY_MAX_POINTS:
+        raise ValueError(f"criterion 'discrepancy' needs N <= {DISCREPANCY_MAX_POINTS} "
+                         f"(it is O(N^3)); got N = {n}: use criterion 'mindist' or an "
+                         f"explicit generator")
+    return criterion
+
+
+def _check_scramble(scramble) -> str:
+    if scramble not in SCRAMBLES:
+        raise ValueError(f"scramble must be one of {', '.join(map(repr, SCRAMBLES))}, "
+                         f"got {scramble!r}")
+    return scramble
+
+
+def coprime_generators(n: int) -> list[int]:
+    """Every admissible generator of an N-point lattice: 1 <= g < N, gcd(g, N) = 1."""
+    n = _check_n(n)
+    if n == 1:
+        return [1]
+    g = np.arange(1, n, dtype=np.int64)
+    return g[np.gcd(g, n) == 1].tolist()
+
+
+# --- generator criteria (host side, exact integer arithmetic) ---------------------------
+
+def _shortest_squared(n: int, gs: np.ndarray) -> np.ndarray:
+    """N^2 times the squared length of the shortest nonzero vector of each lattice.
+
+    The lattice {(a, b) in Z^2 : b = a g (mod N)} (the point set scaled by N, repeated
+    periodically) has basis (1, g), (0, N); Lagrange-Gauss reduction, vectorised over the
+    generators, ends with its shortest vector in ``u``. Every difference of two distinct
+    points on the torus is such a vector, and for N >= 2 the shortest one is below N (the
+    cell has area N), so it is the minimal toroidal distance.
+    """
+    gs = np.asarray(gs, dtype=np.int64)
+    ux, uy = np.ones_like(gs), gs.copy()
+    vx, vy = np.zeros_like(gs), np.full_like(gs, n)
+    active = np.ones(gs.shape, dtype=bool)
+    while np.any(active):
+        uu = ux * ux + uy * uy
+        vv = vx * vx + vy * vy
+        swap = active & (vv < uu)
+        ux, vx = np.where(swap, vx, ux), np.where(swap, ux, vx)
+        uy, vy = np.where(swap, vy, uy), np.where(swap, uy, vy)
+        uu = np.where(swap, vv, uu)
+        dot = ux * vx + uy * vy
+        mu = (2 * dot + uu) // (2 * uu)  # nearest integer to dot / uu
+        active &= mu != 0
+        mu = np.where(active, mu, 0)
+        vx, vy = vx - mu * ux, vy - mu * uy
+    return ux * ux + uy * uy
+
+
+def min_toroidal_distance(n: int, generator: int) -> float:
+    """Minimal distance between two points of the lattice on the unit torus (inf if N = 1)."""
+    n = _check_n(n)
+    g = _check_generator(generator, n)
+    if n == 1:
+        return math.inf
+    return math.sqrt(int(_shortest_squared(n, np.array([g]))[0])) / n
+
+
+def _scaled_star_discrepancy(n: int, g: int) -> int:
+    """N^2 D* of the exact lattice, an integer.
+
+    D* is a maximum over anchored boxes whose corners are point coordinates or 1: for a
+    corner (i/N, j/N), closed boxes give count/N - ij/N^2 and open boxes ij/N^2 - count/N.
+    ``table[i, j]`` is N times the number of points with x < i/N and y < j/N.
+    """
+    k = np.arange(n)
+    cells = np.zeros((n + 1, n + 1), dtype=np.int32)
+    cells[k + 1, (k * g) % n + 1] = n
+    table = cells.cumsum(axis=0, dtype=np.int32).cumsum(axis=1, dtype=np.int32)
+    area = _area_table(n)
+    closed = table[1:, 1:] - area[:-1, :-1]   # box [0, i/N] x [0, j/N], i, j < N
+    opened = area[1:, 1:] - table[1:, 1:]     # box [0, i/N) x [0, j/N), i, j >= 1
+    return int(max(closed.max(), opened.max()))
+
+
+@lru_cache(maxsize=4)
+def _area_table(n: int) -> np.ndarray:
+    i = np.arange(n + 1, dtype=np.int32)
+    return np.outer(i, i)
+
+
+def lattice_star_discrepancy(n: int, generator: int) -> float:
+    """Exact star discrepancy D* of the (unrotated, exact-rational) 2D lattice."""
+    n = _check_n(n)
+    g = _check_generator(generator, n)
+    if n > DISCREPANCY_MAX_POINTS:
+        raise ValueError(f"n must be <= {DISCREPANCY_MAX_POINTS} for the exact lattice D*, "
+                         f"got {n}")
+    return _scaled_star_discrepancy(n, g) / n ** 2
+
+
+_CHUNK = 1 << 18  # generators reduced at once: bounds the memory of the reduction
+
+
+@lru_cache(maxsize=256)
+def _best_generator(n: int, criterion: str) -> int:
+    gs = np.array(coprime_generators(n), dtype=np.int64)
+    if criterion == "mindist":
+        # g and N - g are mirror images with equal distances, so the smallest best g is
+        # at most N/2 and the other half need not be reduced.
+        gs = gs[2 * gs <= max(n, 2)]
+        score = np.concatenate([-_shortest_squared(n, gs[s:s + _CHUNK])
+                                for s in range(0, len(gs), _CHUNK)])
+    else:
+        score = np.array([_scaled_star_discrepancy(n, int(g)) for g in gs])
+    return int(gs[int(np.argmin(score))])  # argmin takes the first best: the smallest g
+
+
+def best_generator(n: int, criterion: str = "mindist") -> int:
+    """The generator of an N-point 2D lattice that is best by ``criterion`` (cached).
+
+    ``"mindist"``: largest minimal toroidal distance between points (any N up to
+    ``MAX_POINTS``). ``"discrepancy"``: smallest exact star discrepancy D* (N up to
+    ``DISCREPANCY_MAX_POINTS``). Ties go to the smallest g. Both are 2D criteria; the
+    Korobov coordinates g^2, g^3, ... of ``points(dim > 2)`` are not optimised.
+    """
+    n = _check_n(n)
+    return _best_generator(n, _check_criterion(criterion, n))
+
+
+def resolve_generator(n: int, generator=None, criterion: str = "mindist") -> int:
+    """``generator`` validated for N, or the best one by ``criterion`` when it is None."""
+    n = _check_n(n)
+    if generator is None:
+        return best_generator(n, criterion)
+    _check_criterion(criterion, n)
+    return _check_generator(generator, n)
+
+
+# --- words ------------------------------------------------------------------------------
+
+def coordinate_words(k, multiplier: int, n: int):
+    """Words of the lattice coordinate {k a / N} (a = ``multiplier``) for indices k < N.
+
+    Each word is ceil(m 2^24 / N) << 8 with m = k a mod N (see the module doc); k is a
+    numpy uint32 array or a Dr.Jit UInt32 array, and the result is of the same kind.
+    """
+    a = int(multiplier) % n
+    if n == 1:
+        return k & 0
+    if n & (n - 1) == 0:
+        # N divides 2^32: the wrapping 32-bit product keeps k a mod N in its low bits,
+        # and m/N is exactly m << (32 - log2 N).
+        m = k if a == 1 else (k * a) & (n - 1)
+        return m << (33 - n.bit_length())
+    if arrays.is_jit(k):
+        import drjit as dr
+        wide = dr.uint64_array_t(type(k))(k)
+        m = wide if a == 1 else (wide * a) % n
+        return type(k)((((m << FRACTION_BITS) + (n - 1)) // n) << (32 - FRACTION_BITS))
+    wide = arrays.u32(k).astype(np.uint64)
+    m = wide if a == 1 else (wide * np.uint64(a)) % np.uint64(n)
+    w = (((m << np.uint64(FRACTION_BITS)) + np.uint64(n - 1)) // np.uint64(n)) \
+        << np.uint64(32 - FRACTION_BITS)
+    return w.astype(np.uint32)
+
+
+def korobov_multipliers(n: int, generator: int, dim: int) -> list[int]:
+    """(1, g, g^2, ..., g^(dim-1)) mod N: the multipliers of Korobov's form."""
+    return [pow(int(generator), d, n) for d in range(dim)]
+
+
+def words(n: int, dim: int = 2, generator=None, criterion: str = "mindist") -> np.ndarray:
+    """Unrotated words of the N-point lattice, numpy uint32, shape (N, dim)."""
+    n = _check_n(n)
+    if not _is_int(dim) or dim < 1:
+        raise ValueError(f"dim must be a positive integer, got {dim!r}")
+    g = resolve_generator(n, generator, criterion)
+    a = korobov_multipliers(n, g, int(dim))
+    if dim > 2 and len(set(a)) < len(a):
+        # g^d = g^e (mod N) makes coordinates d and e identical: a true Korobov lattice,
+        # but a useless one, so say so instead of returning it silently. (In 2D only
+        # g = 1 repeats, the diagonal, which a caller asks for by name.)
+        e = next(e for e in range(len(a)) if a[e] in a[:e])
+        warnings.warn(f"lattice: with N = {n} and g = {g}, Korobov coordinate {e} repeats "
+                      f"coordinate {a.index(a[e])} (g^{e} = g^{a.index(a[e])} mod N); "
+                      f"use dim <= {e} or another generator", stacklevel=3)
+    k = np.arange(n, dtype=np.uint32)
+    return np.stack([coordinate_words(k, ad, n) for ad in a], axis=1)
+
+
+def rotation_word(seed, dim: int):
+    """The Cranley-Patterson shift (a word) of coordinate ``dim`` under ``seed``."""
+    return hashing.hash_words(seed, dim, _SHIFT_TAG)
+
+
+def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+           generator=None, criterion: str = "mindist") -> np.ndarray:
+    """The N-point lattice in ``dim`` dimensions (Korobov form), float64 in [0, 1).
+
+    ``scramble``: ``"none"`` (the lattice itself, row k is point k) or ``"shift"`` (a
+    Cranley-Patterson rotation keyed by ``seed``, one word per coordinate). ``generator``
+    is g (1 <= g < N, coprime with N); None picks ``best_generator(N, criterion)``.
+    """
+    _check_scramble(scramble)
+    w = words(n, dim, generator, criterion)
+    if scramble == "shift":
+        for d in range(w.shape[1]):
+            w[:, d] = w[:, d] + rotation_word(seed, d)
+    return arrays.to_float64(w)
+
+
+# --- a well-mixed index permutation, for padding ----------------------------------------
+
+FEISTEL_ROUNDS = 8
+
+
+def _feistel(x, round_keys, bits: int):
+    """Keyed bijection of [0, 2^bits): an unbalanced Feistel network with mix32 rounds."""
+    hi_bits, lo_bits = bits - bits // 2, bits // 2
+    for k in round_keys:
+        hi, lo = x >> lo_bits, x & ((1 << lo_bits) - 1)
+        x = (lo << hi_bits) | (hi ^ (hashing.hash_combine(k, lo) & ((1 << hi_bits) - 1)))
+        hi_bits, lo_bits = lo_bits, hi_bits
+    return x
+
+
+def shuffle_index(j, n: int, key):
+    """A keyed pseudo-random permutation of [0, n) applied to ``j`` (all j < n).
+
+    ``hashing.permute_index`` is nested for powers of two (the top bit of pi(j) is the top
+    bit of j, flipped or not), which is right for digital nets, whose x-order is the
+    bit-reversed index, but makes pi(j)/N and j/N correlated: for a lattice, x of a padded
+    pair would copy x of pair 0. A Feistel network (Luby and Rackoff 1988) with mix32 round
+    functions is a pseudo-random permutation of [0, 2^ceil(log2 n)). The domain is small
+    and every permutation is used whole, so more rounds are needed than the asymptotic four:
+    with four, the block counts of (j, pi(j)) fail a pooled chi-square test
+    (tests/test_lattice.py), with eight they pass it like random permutations; cycle walking
+    (Black and Rogaway 2002) restricts it to [0, n) in under two steps on average. ``key``
+    is one word per lane (numpy: an array of j's shape). Indices must be below n (numpy
+    checks; in a kernel it is the caller's contract, as every point set has j < n).
+    """
+    if not arrays.is_jit(j) and np.any(arrays.u32(j) >= n):
+        # outside [0, n) cycle walking may never return below n
+        raise ValueError(f"j must be in 0..{n - 1} (indices of the {n}-point set)")
+    if n <= 1:
+        return j & 0
+    bits = (n - 1).bit_length()
+    like = key if arrays.is_jit(key) else None
+    round_keys = [hashing.hash_combine(key, hashing.word(r, like))
+                  for r in range(FEISTEL_ROUNDS)]
+    y = _feistel(j, round_keys, bits)
+    if n == 1 << bits:
+        return y
+    if arrays.is_jit(y):
+        import drjit as dr
+        (y,) = dr.while_loop((y,), lambda y: y >= n,
+                             lambda y: (_feistel(y, round_keys, bits),),
+                             labels=("y",), label="lowdisc_lattice_shuffle")
+        return y
+    todo = y >= n
+    while np.any(todo):
+        y = np.where(todo, _feistel(y, round_keys, bits), y).astype(np.uint32, copy=False)
+        todo = y >= n
+    return y
+
+
+# --- the per-pixel form used by the Mitsuba sampler (contract in sequences/__init__.py) ---
+
+DEFAULT_SCRAMBLE = "shift"
+EXTENSIBLE = False
+
+
+def check_count(n: int, generator=None, criterion: str = "mindist", **params) -> int:
+    """Any N in 1..``MAX_POINTS`` works; an explicit generator must be coprime with it."""
+    resolve_generator(n, generator, criterion)
+    return int(n)
+
+
+def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
+                generator=None, criterion: str = "mindist", **params):
+    """Words of dimension pair ``pair`` of sample ``j`` (< N) of the pixel keyed ``key``.
+
+    Pair 0 is lattice point j. Later pairs are padding: lattice point pi(j), with pi the
+    pseudo-random permutation ``shuffle_index`` keyed by (key, pair), so each pair is the
+    same well-stratified set in an order unrelated to the other pairs'. With ``"shift"``
+    every pair is then Cranley-Patterson rotated by words keyed by (key, pair, axis); with
+    ``"none"`` pair 0 is the plain lattice and later pairs use fixed, pixel-independent
+    permutations.
+    ``capacity`` is accepted for the contract; a lattice is a point set, so j < N always.
+    """
+    _check_scramble(scramble)
+    n = _check_n(n)
+    if capacity is not None and capacity < n:
+        raise ValueError(f"capacity must be None or >= n = {n}, got {capacity!r}")
+    g = resolve_generator(n, generator, criterion)
+    like = j if arrays.is_jit(j) else None
+    fixed_pair = isinstance(pair, (int, np.integer))
+    if like is None:
+        j = arrays.u32(j)
+        key = np.broadcast_to(arrays.u32(key), j.shape)
+        if not fixed_pair:
+            pair = arrays.u32(pair)
+    pair_word = hashing.word(int(pair), like) if fixed_pair else pair
+    if scramble == "none":
+        pk = hashing.hash_words(pair_word, _PAD_TAG)
+    else:
+        pk = hashing.hash_combine(key, pair_word)
+    if fixed_pair and pair == 0:
+        index = j
+    else:
+        seed = hashing.hash_combine(pk, hashing.word(_PAD_TAG, like))
+        if like is None:
+            seed = np.broadcast_to(seed, j.shape)
+        shuffled = shuffle_index(j, n, seed)
+        index = shuffled if fixed_pair else arrays.select(pair == 0, j, shuffled)
+    w0 = coordinate_words(index, 1, n)
+    w1 = coordinate_words(index, g, n)
+    if scramble == "shift":
+        w0 = w0 + hashing.hash_combine(pk, hashing.word(0, like))
+        w1 = w1 + hashing.hash_combine(pk, hashing.word(1, like))
+    return w0, w1

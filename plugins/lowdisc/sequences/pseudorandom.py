@@ -1,0 +1,58 @@
+"""The pseudo-random baseline ("random"): a counter-based generator.
+
+Value (seed, index, dimension) is the word hash_words(seed, index, dimension) of
+``hashing``: three chained rounds of the bijective ``mix32`` finaliser. Nothing is
+sequential, so every value is random access (the same number in a numpy loop or a Dr.Jit
+kernel lane) and a stream is reproduced exactly by its seed; this is the counter-based
+idea of Salmon et al. (2011, "Parallel random numbers: as easy as 1, 2, 3"), here with a
+hash instead of a block cipher. It stands in for the paper's HP-UX ``rand()``.
+
+The index is hashed before the dimension is mixed in, so dimension d is not a shifted copy
+of dimension 0 (as it would be with mix32(c_d + index * constant) for any constants c_d).
+
+There is no randomisation to choose (``scramble`` accepts only ``"none"``) and no per-pixel
+form: inside Mitsuba the built-in ``independent`` sampler plays this role.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import arrays, hashing
+
+SCRAMBLES = ("none",)
+MAX_POINTS = 1 << 32
+
+
+def _check_seed(seed) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"seed must be an integer (used modulo 2^32), got {seed!r}")
+    return int(seed) & arrays.U32_MASK
+
+
+def words(index, dim, seed=0):
+    """Words of dimension ``dim`` at ``index`` (numpy uint32 or Dr.Jit UInt32 arrays, or
+    ints) under ``seed``: the random-access form of the generator."""
+    return hashing.hash_words(seed, index, dim)
+
+
+def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0) -> np.ndarray:
+    """Values 0..n-1 of dimensions 0..dim-1 under ``seed``, float64 in [0, 1).
+
+    Row i, column d is ``words(i, d, seed) / 2^32``. ``scramble`` must be ``"none"``: the
+    values are already random; ``seed`` (an integer, used modulo 2^32) selects the stream.
+    """
+    if scramble not in SCRAMBLES:
+        raise ValueError(f"scramble must be 'none' for the random sequence (its values are "
+                         f"already random; change seed instead), got {scramble!r}")
+    if isinstance(n, bool) or int(n) != n or not 0 <= n <= MAX_POINTS:
+        raise ValueError(f"n must be an integer in 0..2^32, got {n!r}")
+    if isinstance(dim, bool) or int(dim) != dim or dim < 1:
+        raise ValueError(f"dim must be a positive integer, got {dim!r}")
+    seed = _check_seed(seed)
+    index = np.arange(int(n), dtype=np.uint64).astype(np.uint32)
+    per_index = hashing.hash_words(seed, index)  # shared by every dimension
+    w = np.empty((int(n), int(dim)), dtype=np.uint32)
+    for d in range(int(dim)):
+        w[:, d] = hashing.hash_combine(per_index, hashing.word(d))
+    return arrays.to_float64(w)
