@@ -7,9 +7,12 @@ same code is traced into the renderer's fused kernel). Both wrap modulo 2^32 on 
 ``*`` and ``<<``, so the two forms compute identical words; only the few operations here
 need spelling out per backend.
 
-Floats: a word ``x`` becomes ``x * 2^-32`` in float64 (exact) and ``(x >> 8) * 2^-24`` in
-float32 (exact, truncating). Both are below 1 for every word: rounding ``x * 2^-32`` to
-float32 instead would give 1.0 for the top 128 words (Mitsuba's float ``sobol_2`` does).
+Floats: a word ``x`` becomes ``x * 2^-32`` in float64 (exact) and, in float32, the 24-bit
+fraction at or just above it, capped at 1 - 2^-24. Both are below 1 for every word:
+rounding ``x * 2^-32`` to float32 instead would give 1.0 for the top 128 words (Mitsuba's
+float ``sobol_2`` does). Rounding up rather than truncating keeps a point that sits exactly
+on a stratum boundary (words of k/N are rounded up, see radical_inverse and lattice) inside
+its stratum in float32 too.
 """
 
 from __future__ import annotations
@@ -101,9 +104,13 @@ def to_float64(x) -> np.ndarray:
 
 
 def to_float32(x):
-    """Words to float32 in [0, 1): the top 24 bits, exactly, as Mitsuba kernels use them."""
+    """Words to float32 in [0, 1): the 24-bit fraction at or above x / 2^32, capped."""
     if is_jit(x):
         import drjit as dr
         float_type = dr.float32_array_t(type(x))
-        return float_type(x >> 8) * (2.0 ** -24)
-    return (u32(x) >> 8).astype(np.float32) * np.float32(2.0 ** -24)
+        one = type(x)(1)
+        top = dr.minimum((x >> 8) + dr.select((x & 0xFF) != 0, one, one - 1), 0xFFFFFF)
+        return float_type(top) * (2.0 ** -24)
+    x = u32(x)
+    top = np.minimum((x >> 8) + ((x & 0xFF) != 0), 0xFFFFFF)
+    return top.astype(np.float32) * np.float32(2.0 ** -24)

@@ -1,0 +1,166 @@
+"""Halton sequence: point n is (Phi_2(n), Phi_3(n), Phi_5(n), ...), dimension d in base p_d.
+
+Halton (1960). Radical inverses come from ``radical_inverse`` (exact 32-bit words). The
+base-b coordinate of the first b^k points puts one point in each interval
+[i/b^k, (i+1)/b^k), and by the Chinese remainder theorem any b_1^k_1 ... b_s^k_s
+consecutive points starting at a multiple of that product put one point in each box of the
+b_1^k_1 x ... x b_s^k_s grid. It is a sequence: every prefix is well spread, and adding
+points keeps the earlier ones.
+
+Randomisations (``scramble``): ``"none"``; ``"permute"``, an independent random permutation
+of the digits at each position of each base (Faure and Tezuka 2002); ``"owen"``, nested
+uniform scrambling in each base (Owen 1995). Both map the intervals of every base-b level
+onto intervals of that level, so the stratification above survives them; see
+``radical_inverse`` for the affine digit maps and the random tail.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import arrays, hashing, radical_inverse
+
+SCRAMBLES = ("none", "permute", "owen")
+MAX_DIM = len(radical_inverse.PRIMES)
+MAX_INDEX = radical_inverse.MAX_INDEX
+
+_TAG_DIM = 0x4A17
+_TAG_NONE = 0xD1CF
+
+
+def _check_scramble(scramble: str) -> None:
+    if scramble not in SCRAMBLES:
+        raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+
+
+def _is_int(x) -> bool:
+    return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
+
+
+def base(dim: int) -> int:
+    """The prime base of dimension ``dim`` (0 -> 2, 1 -> 3, 2 -> 5, ...)."""
+    if not _is_int(dim) or not 0 <= dim < MAX_DIM:
+        raise ValueError(f"dim must be an integer in 0..{MAX_DIM - 1}, got {dim!r}")
+    return int(radical_inverse.PRIMES[dim])
+
+
+def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+           start: int = 0) -> np.ndarray:
+    """Points ``start`` .. ``start + n - 1`` in ``dim`` dimensions, float64 in [0, 1).
+
+    Scrambled points use every digit position of a 32-bit index (the randomised words
+    depend on the digit count, see ``radical_inverse``), so a point does not change with
+    ``n`` or ``start``: ``points(n)`` is a prefix of ``points(n + k)``.
+    """
+    _check_scramble(scramble)
+    if not _is_int(dim) or not 1 <= dim <= MAX_DIM:
+        raise ValueError(f"dim must be an integer in 1..{MAX_DIM}, got {dim!r}")
+    if not _is_int(seed):
+        raise ValueError(f"seed must be an integer, got {seed!r}")
+    if not _is_int(n) or not _is_int(start) or n < 0 or start < 0 \
+            or start + n > MAX_INDEX + 1:
+        raise ValueError(f"need integers n >= 0, start >= 0 and start + n <= 2^32; "
+                         f"got n={n!r}, start={start!r}")
+    index = np.arange(start, start + n, dtype=np.uint64).astype(np.uint32)
+    out = np.empty((n, dim), dtype=np.uint32)
+    for d in range(dim):
+        key = hashing.hash_words(int(seed), d, _TAG_DIM)
+        out[:, d] = radical_inverse.scrambled_radical_inverse_words(
+            index, base(d), scramble, key)
+    return arrays.to_float64(out)
+
+
+# --- the per-pixel form used by the Mitsuba sampler (contract in sequences/__init__.py) ---
+
+DEFAULT_SCRAMBLE = "owen"
+EXTENSIBLE = True
+
+
+def check_count(n, **params) -> int:
+    """Any count 1..2^32 is a prefix of the sequence."""
+    if not _is_int(n) or not 1 <= n <= MAX_INDEX + 1:
+        raise ValueError(f"sample_count must be an integer in 1..2^32, got {n!r}")
+    return int(n)
+
+
+def index_bits(n: int) -> int:
+    """Bits that indices below ``n`` need (at least 1)."""
+    return max(1, (int(n) - 1).bit_length())
+
+
+def _capacity(n: int, capacity) -> int:
+    if capacity is None:
+        return n
+    if not _is_int(capacity) or not n <= capacity <= MAX_INDEX + 1:
+        raise ValueError(f"capacity must be None or an integer in {n}..2^32 (at least the "
+                         f"sample count), got {capacity!r}")
+    return int(capacity)
+
+
+def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
+                pixel=0, **params):
+    """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
+
+    Every pair is the 2D Halton sequence in bases (2, 3), the best-stratified pair of the
+    sequence, each pair with its own scrambles keyed by (key, pair). Pair 0, the position
+    in the pixel, reads it in natural order: a pixel's first n samples are the first n
+    Halton points, so its first 2^a 3^b samples fill the 2^a x 3^b grid one per box, for
+    any n, as the pixel extends. Later pairs are padding (Kollig and Keller 2002): they read
+    the sequence at index ``j`` shuffled by a nested base-2 shuffle of [0, 2^bits) keyed by
+    (key, pair), with bits = ceil(log2(capacity)). The shuffle maps each aligned block of 2^m
+    indices onto an aligned block of 2^m consecutive Halton points, so the first 2^m samples
+    of a later pair still hold one base-2 coordinate per 1/2^m interval and a near-even
+    base-3 coordinate, and its independent keys decorrelate the pairs: without the shuffle
+    two pairs would be two scrambles of the same radical inverses, whose leading digits
+    determine each other.
+
+    Why not true high-dimensional Halton (pair k in bases p_2k, p_2k+1)? Its 2D projections
+    in large bases are stratified only at scales b^k, far coarser than a pixel's sample
+    count needs (bases 53 and 59 form a grid only at 3127 points), and a runtime pair would
+    need a runtime base: gathered division constants and a digit loop unrolled for base 2's
+    worst case in every pair. The padded (2, 3) pair is both better stratified and cheaper:
+    bits base-2 steps (a bit reversal and a hash) and ceil(log3(2^bits)) base-3 digits with
+    constant divisors, and no table, so every pair index is valid.
+
+    ``capacity`` (default ``n``) bounds the indices the pixel will ever use (j < capacity);
+    the words depend on it (digit count and shuffle width), not on ``n``, so keep it fixed
+    while a pixel extends.
+
+    With ``scramble == "none"`` (the paper's set-up) the pixels read one global sequence:
+    pixel number ``pixel`` owns the consecutive indices [pixel * capacity,
+    (pixel + 1) * capacity), so with capacity = n each pixel takes the next n points, as
+    the paper's pixels did. Pair 0 reads its block in natural order, later pairs at the
+    block's start plus fixed shuffles of j keyed by the pair alone (these may reach past
+    the block by less than 2^bits). Indices wrap modulo 2^32. Randomised pixels ignore
+    ``pixel``: their keys already tell them apart.
+    """
+    _check_scramble(scramble)
+    n = check_count(n)
+    cap = _capacity(n, capacity)
+    bits = index_bits(cap)
+    digits2, digits3 = bits, radical_inverse.digit_count(3, (1 << bits) - 1)
+    pair_word = hashing.word(pair, like=j)
+    if scramble == "none":
+        pk = hashing.hash_words(pair_word, _TAG_NONE)
+    else:
+        pk = hashing.hash_combine(hashing.word(key, like=j), pair_word)
+    if _is_int(pair) and pair == 0:
+        i = j
+    else:
+        i = _shuffle_low(j, pk ^ 0x1, bits)
+        if not _is_int(pair):
+            i = arrays.select(pair == 0, j, i)
+    if scramble == "none":
+        if not (_is_int(pixel) and pixel == 0):
+            # a global index can be any word: every digit of a 32-bit index
+            i = i + hashing.word(pixel, like=j) * (cap & arrays.U32_MASK)
+            digits2, digits3 = radical_inverse.WORD_BITS, radical_inverse.digit_count(3)
+        return (radical_inverse.radical_inverse_words(i, 2, digits=digits2),
+                radical_inverse.radical_inverse_words(i, 3, digits=digits3))
+    return (radical_inverse.scrambled_radical_inverse_words(i, 2, scramble, pk ^ 0x2, digits2),
+            radical_inverse.scrambled_radical_inverse_words(i, 3, scramble, pk ^ 0x3, digits3))
+
+
+def _shuffle_low(j, key, bits: int):
+    """Nested shuffle of the low ``bits`` bits of j (a bijection of [0, 2^bits))."""
+    return hashing.nested_uniform_scramble(j << (32 - bits), key) >> (32 - bits)
