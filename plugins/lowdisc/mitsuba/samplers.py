@@ -1,0 +1,313 @@
+"""Mitsuba 3 ``Sampler`` plugins for every lowdisc sequence: ``sobol``, ``gfsr``,
+``lattice``, ``hammersley``, ``halton``.
+
+The sequence math lives in ``lowdisc.sequences``; this module only adapts a family's
+per-pixel form (``pixel_words(j, pair, n, scramble, key)``) to Mitsuba's calling
+convention. Samples are pure functions of (pixel key, sample index j, dimension pair): no
+per-lane state is stored, so in JIT variants the sampler traces into the renderer's fused
+kernel at the cost of a few integer operations.
+
+How Mitsuba calls a sampler (measured on 3.9.1, see ../shared/DESIGN.md):
+
+- JIT variants (``llvm_ad_*``, ``cuda_ad_*``): ``seed(seed, wavefront_size)`` once per
+  pass, with ``wavefront_size = pixels * spp_per_pass`` and lane i rendering pixel
+  ``i // spp_per_pass``. A Python sampler cannot read ``spp_per_pass``; we assume the
+  render is one pass (spp_per_pass = sample_count, Mitsuba's default), so lane i is sample
+  ``i % spp`` of pixel ``i // spp``. When Mitsuba renders several passes (integrator
+  ``samples_per_pass`` below spp, or more than 2^32 samples in one wavefront) it calls
+  ``advance()`` between them; we then raise an error instead of rendering a silently wrong
+  image. ``lowdisc.render.render_passes`` renders in passes correctly, by moving the
+  sampler's ``sample_offset`` forward instead.
+- Scalar variants: the sampler is forked per thread and ``seed(s)`` per pixel with a seed
+  unique to the pixel; ``advance()`` after every sample moves to the next index j.
+
+Every call to ``next_1d``/``next_2d`` consumes one dimension *pair*; ``next_1d`` returns
+the first coordinate of its pair. Pair 0 is therefore the position in the pixel (Mitsuba's
+first call). The pixel key is a hash of (seed + base seed, pixel), so the same seed gives a
+bit-identical image and different seeds give independent randomisations. The seed and the
+dimension counter are opaque JIT variables: renders that differ only in seed reuse the
+compiled kernel.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .. import sequences
+from ..sequences import arrays, hashing
+
+SAMPLER_TYPES = ("sobol", "gfsr", "lattice", "hammersley", "halton")
+
+# Family-specific properties: name -> parser of the XML/dict value into the Python value
+# passed to the family's functions.
+
+
+def _parse_trinomial(value):
+    if isinstance(value, str):
+        parts = value.replace(",", " ").split()
+        if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+            raise ValueError(f"gfsr: trinomial must be two integers 'p,q' (e.g. '98,27'), "
+                             f"got {value!r}")
+        return (int(parts[0]), int(parts[1]))
+    return tuple(int(v) for v in value)
+
+
+_FAMILY_PROPERTIES = {
+    "lattice": {"generator": int, "criterion": str},
+    "gfsr": {"trinomial": _parse_trinomial, "delay": int},
+}
+
+MULTIPASS_MESSAGE = (
+    "lowdisc {name} sampler: Mitsuba is rendering this image in several passes "
+    "(the integrator's samples_per_pass is below the sample count, or the wavefront "
+    "would exceed 2^32 samples). A Python sampler cannot see the per-pass sample count, "
+    "so it cannot assign its samples to pixels correctly; it refuses rather than render "
+    "a wrong image. Render in one pass (remove samples_per_pass), or use "
+    "lowdisc.render.render_passes(scene, spp=..., passes=...), which moves the "
+    "sampler's sample_offset forward between passes.")
+
+
+def _read_properties(name: str, props) -> dict:
+    """Validated construction parameters of sampler ``name`` from Mitsuba Properties."""
+    family = sequences.family(name)
+    def get(key, default):
+        return props.get(key, default) if key in props else default
+
+    count = get("sample_count", 4)
+    if int(count) != count or count < 1:
+        raise ValueError(f"{name} sampler: sample_count must be a positive integer, got {count!r}")
+    scramble = get("scramble", family.DEFAULT_SCRAMBLE)
+    if scramble not in family.SCRAMBLES:
+        raise ValueError(f"{name} sampler: scramble must be one of "
+                         f"{', '.join(map(repr, family.SCRAMBLES))}; got {scramble!r}")
+    seed = get("seed", 0)
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"{name} sampler: seed must be a non-negative integer, got {seed!r}")
+    params = {}
+    for key, parse in _FAMILY_PROPERTIES.get(name, {}).items():
+        if key in props:
+            params[key] = parse(props.get(key))
+    capacity = get("max_sample_count", 0)
+    if int(capacity) != capacity or capacity < 0:
+        raise ValueError(f"{name} sampler: max_sample_count must be a non-negative integer "
+                         f"(0: the sample count), got {capacity!r}")
+    return {"sample_count": int(count), "scramble": scramble, "base_seed": int(seed),
+            "params": params, "capacity": int(capacity)}
+
+
+def make_sampler_class(name: str):
+    """The Sampler subclass of family ``name`` for the active Mitsuba variant."""
+    import drjit as dr
+    import mitsuba as mi
+
+    if name not in SAMPLER_TYPES:
+        raise ValueError(f"unknown lowdisc sampler {name!r}; choose one of "
+                         f"{', '.join(SAMPLER_TYPES)}")
+    family = sequences.family(name)
+    jit = dr.is_jit_v(mi.Float)
+
+    class LowdiscSampler(mi.Sampler):
+        __doc__ = f"lowdisc ``{name}`` sampler (see lowdisc.mitsuba.samplers)."
+        family_name = name
+
+        def __init__(self, props=None, config=None):
+            props = mi.Properties() if props is None else props
+            super().__init__(props)
+            self.config = dict(config) if config is not None else _read_properties(name, props)
+            self.sample_offset = 0
+            self._pixel_key = None
+            self._index = None
+            self._dim = None
+            self._pixel = None
+            self._pixels = 1
+            self.set_sample_count(self.config["sample_count"])
+
+        # -- configuration ---------------------------------------------------------
+        @property
+        def scramble(self) -> str:
+            return self.config["scramble"]
+
+        def capacity(self) -> int:
+            """The largest sample index + 1 a pixel may use (fixes the index shuffles)."""
+            need = self.sample_offset + self.sample_count()
+            if self.config["capacity"]:
+                if need > self.config["capacity"]:
+                    raise ValueError(
+                        f"{name} sampler: sample_offset + sample_count = {need} exceeds "
+                        f"max_sample_count = {self.config['capacity']}")
+                return self.config["capacity"]
+            return need
+
+        def set_sample_count(self, spp):
+            if int(spp) != spp or spp < 1:
+                raise ValueError(f"{name} sampler: sample_count must be a positive integer, "
+                                 f"got {spp!r}")
+            count = family.check_count(int(spp), **self.config["params"])
+            if count != spp:
+                mi.Log(mi.LogLevel.Warn, f"{name} sampler: sample count {spp} is not "
+                       f"supported, rounding to {count}")
+            elif name in ("sobol", "hammersley") and count & (count - 1):
+                mi.Log(mi.LogLevel.Warn, f"{name} sampler: {count} samples per pixel is not "
+                       "a power of two, so a pixel's samples do not form a (0, m, 2)-net")
+            super().set_sample_count(count)
+
+        def set_max_sample_count(self, count: int) -> None:
+            """Fix the largest number of samples a pixel will use (0: the sample count).
+
+            Sequences fix their index shuffles by it, so every prefix read in later passes
+            continues the same randomised sequence; a point set becomes a set of ``count``
+            points read in table order (the paper's proposal for adaptive sampling).
+            """
+            if int(count) != count or count < 0:
+                raise ValueError(f"{name} sampler: max_sample_count must be a non-negative "
+                                 f"integer, got {count!r}")
+            if count:
+                family.check_count(int(count), **self.config["params"])
+            self.config["capacity"] = int(count)
+
+        def set_sample_offset(self, offset: int) -> None:
+            """Start every pixel at sample index ``offset`` (passes, progressive rendering)."""
+            if int(offset) != offset or offset < 0:
+                raise ValueError(f"{name} sampler: sample_offset must be a non-negative "
+                                 f"integer, got {offset!r}")
+            if offset and not family.EXTENSIBLE and not self.config["capacity"]:
+                raise ValueError(f"{name} sampler: a {name} point set is fixed by its sample "
+                                 "count and cannot be extended by sample_offset unless "
+                                 "max_sample_count fixes the set (then it is read in table "
+                                 "order); sobol, gfsr and halton extend freely")
+            self.sample_offset = int(offset)
+
+        def set_size(self) -> int:
+            """Points of the per-pixel point set (point sets) or sample count (sequences)."""
+            if not family.EXTENSIBLE and self.config["capacity"]:
+                return self.config["capacity"]
+            return self.sample_count()
+
+        def seed_lanes(self, seed, pixel, index, pixels: int) -> None:
+            """Seed a wavefront laid out by the caller: lane i is sample ``index[i]`` of
+            pixel ``pixel[i]`` (of ``pixels`` in the image), keyed by ``seed`` (a UInt32 per
+            lane or one value). lowdisc.render's progressive loop uses it to render only
+            the pixels it chooses."""
+            if not jit:
+                raise RuntimeError(f"{name} sampler: seed_lanes needs a JIT variant")
+            super().seed(0, dr.width(pixel))
+            s = mi.UInt32(seed) + self.config["base_seed"]
+            self._pixel = mi.UInt32(pixel)
+            self._pixels = int(pixels)
+            self._pixel_key = hashing.hash_words(s, self._pixel)
+            self._index = mi.UInt32(index)
+            self._dim = dr.opaque(mi.UInt32, 0)
+
+        # -- Mitsuba's interface ---------------------------------------------------
+        def seed(self, seed, wavefront_size=0xFFFFFFFF):
+            super().seed(seed, wavefront_size)
+            base = self.config["base_seed"]
+            if jit:
+                size = self.wavefront_size()
+                spp = self.sample_count()
+                lane = dr.arange(mi.UInt32, size)
+                if spp & (spp - 1) == 0:
+                    pixel = lane >> int(math.log2(spp))
+                else:
+                    pixel = lane // spp
+                s = mi.UInt32(seed) + base
+                dr.make_opaque(s)
+                self._pixel = pixel
+                self._pixels = max(1, -(-size // spp))
+                self._pixel_key = hashing.hash_words(s, pixel)
+                offset = dr.opaque(mi.UInt32, self.sample_offset)
+                self._index = lane - pixel * spp + offset
+                self._dim = dr.opaque(mi.UInt32, 0)
+            else:
+                # Scalar variants seed each pixel with a number unique to it: it serves as
+                # the pixel's number (the block of the global sequence in unrandomised mode).
+                self._pixel = hashing.word(int(seed))
+                self._pixels = 1
+                self._pixel_key = hashing.hash_words(int(seed) + base)
+                self._index = hashing.word(self.sample_offset)
+                self._dim = 0
+
+        def advance(self):
+            if jit:
+                raise RuntimeError(MULTIPASS_MESSAGE.format(name=name))
+            super().advance()
+            self._index = self._index + 1
+            self._dim = 0
+
+        def _pair(self):
+            if self._pixel_key is None:
+                raise RuntimeError(f"{name} sampler: seed() must be called before sampling")
+            pair = self._dim
+            self._dim = pair + 1
+            words = family.pixel_words(self._index, pair if jit else int(pair),
+                                       self.set_size(), self.scramble, self._pixel_key,
+                                       capacity=self.capacity(), pixel=self._pixel,
+                                       pixels=self._pixels, **self.config["params"])
+            return words
+
+        def next_1d(self, active=True):
+            w0, _ = self._pair()
+            x = arrays.to_float32(w0)
+            return x if jit else float(x[0])
+
+        def next_2d(self, active=True):
+            w0, w1 = self._pair()
+            x, y = arrays.to_float32(w0), arrays.to_float32(w1)
+            return mi.Point2f(x, y) if jit else mi.Point2f(float(x[0]), float(y[0]))
+
+        def schedule_state(self):
+            dr.schedule(self._pixel_key, self._index, self._dim, self._pixel)
+
+        def fork(self):
+            other = LowdiscSampler(config=self.config)
+            other.set_sample_count(self.sample_count())
+            other.sample_offset = self.sample_offset
+            return other
+
+        def clone(self):
+            other = self.fork()
+            if self._pixel_key is not None:
+                if jit and self.wavefront_size():
+                    other.seed(0, self.wavefront_size())  # sets the C++ base's wavefront
+                state = ("_pixel_key", "_index", "_pixel")
+                for attr in state:
+                    value = getattr(self, attr)
+                    setattr(other, attr, type(value)(value) if jit else value.copy())
+                other._dim = type(self._dim)(self._dim) if jit else self._dim
+                other._pixels = self._pixels
+            return other
+
+        def to_string(self):
+            extras = "".join(f", {k}={v}" for k, v in self.config["params"].items())
+            return (f"{name}[sample_count={self.sample_count()}, scramble={self.scramble!r}, "
+                    f"seed={self.config['base_seed']}{extras}]")
+
+        def __repr__(self):
+            return self.to_string()
+
+    LowdiscSampler.__name__ = LowdiscSampler.__qualname__ = f"{name.capitalize()}Sampler"
+    return LowdiscSampler
+
+
+_REGISTERED: dict[str, dict[str, type]] = {}
+
+
+def sampler_class(name: str):
+    """The registered class of sampler ``name`` for the active variant."""
+    import mitsuba as mi
+    register()
+    return _REGISTERED[mi.variant()][name]
+
+
+def register() -> None:
+    """Register the lowdisc samplers with Mitsuba for the active variant (idempotent)."""
+    import mitsuba as mi
+    variant = mi.variant()
+    if variant in _REGISTERED:
+        return
+    classes = {}
+    for name in SAMPLER_TYPES:
+        cls = make_sampler_class(name)
+        classes[name] = cls
+        mi.register_sampler(name, lambda props, cls=cls: cls(props))
+    _REGISTERED[variant] = classes
