@@ -102,3 +102,21 @@ def set_variant(requested: str | None = None, colour: str = "rgb") -> str:
     from . import mitsuba as plugins
     plugins.register()
     return name
+
+
+def in_colour(requested: str | None, colour: str) -> str:
+    """The variant of the same backend as ``requested`` in colour mode ``colour``.
+
+    Parts of a study need different colour modes (mono for grey patterns, rgb for coloured
+    scenes): ``in_colour("cuda_ad_mono", "rgb") == "cuda_ad_rgb"``. With no request (and no
+    ``LOWDISC_VARIANT``) the automatic choice is made for that colour.
+    """
+    requested = requested or os.environ.get(ENV_VAR) or None
+    if not requested:
+        return choose_variant(None, colour)
+    backend, _, current = requested.rpartition("_")
+    if current not in COLOURS or not backend:
+        return check_variant(requested)  # e.g. a polarized variant: use as given
+    if backend == "scalar":
+        return check_variant(_scalar_name(colour))
+    return check_variant(f"{backend}_{colour}")

@@ -1,0 +1,123 @@
+"""Render time of every sampler, side by side in one run (issue 3's benchmark).
+
+Scenes: Mitsuba's Cornell box (``mi.cornell_box()``, 256x256, path tracer) and the zone
+plate (512x512, one bounce, mono). For each scene, spp and sampler: one warm-up render
+(traces the Python plugin and compiles the kernel, or loads it from Dr.Jit's cache), then
+``--repeats`` timed renders with different seeds. Reported: the median wall time, its ratio
+to ``independent`` at the same spp, the warm-up time, and how many kernels were compiled
+afresh during the timed renders (0 means a seed change reuses the kernel).
+
+    python experiments/bench_samplers.py [--repeats 5] [--spp 64,256] [--variant llvm_ad_rgb]
+        [--out results/bench_samplers]
+
+Writes bench_samplers.json and .md (the table) to --out; prints the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import time
+from pathlib import Path
+
+LOWDISC = ("sobol", "gfsr", "lattice", "hammersley", "halton")
+BUILTIN = ("independent", "stratified", "multijitter", "ldsampler")
+
+
+def timed_renders(scene, repeats):
+    import drjit as dr
+    import mitsuba as mi
+    start = time.perf_counter()
+    dr.eval(mi.render(scene, seed=1000))
+    dr.sync_thread()
+    warm = time.perf_counter() - start
+    times, fresh = [], 0
+    with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+        dr.kernel_history()  # clear
+        for r in range(repeats):
+            start = time.perf_counter()
+            dr.eval(mi.render(scene, seed=r))
+            dr.sync_thread()
+            times.append(time.perf_counter() - start)
+        history = dr.kernel_history([dr.KernelType.JIT])
+        fresh = sum(1 for k in history if not k.get("cache_hit", True))
+    return warm, statistics.median(times), fresh
+
+
+def cornell(sampler: dict, spp: int):
+    import mitsuba as mi
+    d = mi.cornell_box()
+    d["sensor"]["sampler"] = {**sampler, "sample_count": spp}
+    return mi.load_dict(d)
+
+
+def zoneplate(sampler: dict, spp: int):
+    from lowdisc.mitsuba.scenes import load_scene
+    props = {k: v for k, v in sampler.items() if k != "type"}
+    return load_scene("zoneplate", sampler=sampler["type"], spp=spp, sampler_props=props,
+                      width=512, height=512)
+
+
+SCENES = {"cornell_box": ("rgb", cornell), "zoneplate": ("mono", zoneplate)}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--spp", default="64,256")
+    ap.add_argument("--variant", default=None, help="backend, e.g. llvm_ad_rgb (colour is "
+                    "chosen per scene)")
+    ap.add_argument("--scenes", default="cornell_box,zoneplate")
+    ap.add_argument("--out", default="results/bench_samplers")
+    args = ap.parse_args(argv)
+
+    from lowdisc import variants
+    import mitsuba as mi
+    spps = [int(s) for s in args.spp.split(",")]
+    configs = [{"type": t} for t in BUILTIN] + [{"type": t} for t in LOWDISC] + \
+        [{"type": t, "scramble": "none"} for t in LOWDISC]
+    rows = []
+    for scene_name in args.scenes.split(","):
+        colour, make = SCENES[scene_name]
+        variant = variants.set_variant(variants.in_colour(args.variant, colour))
+        for spp in spps:
+            base = None
+            for cfg in configs:
+                label = cfg["type"] + ("-none" if cfg.get("scramble") == "none" else "")
+                scene = make(cfg, spp)
+                rendered = scene.sensors()[0].sampler().sample_count()
+                warm, median, fresh = timed_renders(scene, args.repeats)
+                if cfg["type"] == "independent":
+                    base = median
+                rows.append({"scene": scene_name, "variant": variant, "spp": spp,
+                             "spp_rendered": rendered, "sampler": label,
+                             "median_s": median, "warmup_s": warm,
+                             "ratio_to_independent": median / base if base else None,
+                             "fresh_kernels_in_timed_renders": fresh,
+                             "repeats": args.repeats})
+                r = rows[-1]
+                print(f"{scene_name:<12} {spp:>4} {label:<16} {rendered:>4} spp  "
+                      f"{median:7.3f} s  x{r['ratio_to_independent']:.3f}  "
+                      f"warm-up {warm:6.2f} s  fresh kernels {fresh}", flush=True)
+    machine = f"{platform.node()} ({platform.processor() or platform.machine()}, " \
+              f"{__import__('os').cpu_count()} CPUs), mitsuba {mi.__version__}"
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench_samplers.json").write_text(json.dumps({"machine": machine, "rows": rows},
+                                                        indent=1))
+    lines = [f"Machine: {machine}; median of {args.repeats} renders after a warm-up.", "",
+             "| scene | variant | spp | sampler | rendered spp | median s | x independent "
+             "| warm-up s | fresh kernels |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['scene']} | {r['variant']} | {r['spp']} | {r['sampler']} | "
+                     f"{r['spp_rendered']} | {r['median_s']:.3f} | "
+                     f"{r['ratio_to_independent']:.3f} | {r['warmup_s']:.2f} | "
+                     f"{r['fresh_kernels_in_timed_renders']} |")
+    (out / "bench_samplers.md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {out / 'bench_samplers.md'}")
+
+
+if __name__ == "__main__":
+    main()

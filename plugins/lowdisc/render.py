@@ -1,0 +1,189 @@
+"""Rendering beyond one ``mi.render`` call: passes, progressive and adaptive sampling.
+
+``render_passes`` splits a render into passes that *continue* each pixel's sequence (the
+sampler's ``sample_offset`` moves on), which is what Mitsuba's own multi-pass rendering
+cannot do with a Python sampler (it cannot tell the sampler its per-pass count).
+
+``render_progressive`` adds samples to pixels in rounds (the paper's section 5.1 proposal).
+Each pixel carries ``replicates`` independently randomised copies of the sampler's
+sequence; in every round each replicate of each still-active pixel doubles its count, so
+every replicate's samples stay a prefix of 2^m points (a net for Sobol). The replicate
+means give an honest estimate of the error of a randomised-QMC mean (a per-sample variance
+would overstate it, QMC being better than i.i.d.). A pixel stops when its relative
+standard error falls below ``target``, or at ``max_spp``. The loop builds camera rays and
+calls the scene integrator's ``sample`` itself, so each sample counts only in its own
+pixel: box-filter semantics, exact for the pattern scenes. Stopping on an estimated error
+makes the estimator slightly biased; the study measures that bias against exact
+references.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def _lowdisc_sampler(scene, sensor_index=0):
+    sampler = scene.sensors()[sensor_index].sampler()
+    if not hasattr(sampler, "set_sample_offset"):
+        raise TypeError(f"this needs a lowdisc sampler (sobol, gfsr, lattice, hammersley, "
+                        f"halton); the scene's sampler is {type(sampler).__name__}")
+    return sampler
+
+
+def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) -> np.ndarray:
+    """Render ``spp`` samples per pixel in ``passes`` passes of spp/passes samples each.
+
+    Pass k renders samples [k * spp/passes, (k+1) * spp/passes) of every pixel's sequence,
+    so the result equals a one-pass render of ``spp`` samples up to float rounding.
+    """
+    import mitsuba as mi
+    if passes < 1 or spp % passes:
+        raise ValueError(f"passes must be a positive divisor of spp={spp}, got {passes}")
+    sampler = _lowdisc_sampler(scene, sensor)
+    per = spp // passes
+    saved = (sampler.config["capacity"], sampler.sample_offset)
+    try:
+        sampler.set_max_sample_count(spp)
+        total = None
+        for k in range(passes):
+            sampler.set_sample_offset(k * per)
+            image = np.array(mi.render(scene, spp=per, seed=seed, sensor=sensor),
+                             dtype=np.float64)
+            total = image if total is None else total + image
+    finally:
+        sampler.config["capacity"], sampler.sample_offset = saved
+    return total / passes
+
+
+@dataclass
+class ProgressiveResult:
+    image: np.ndarray            # (H, W) or (H, W, 3): per-pixel estimates
+    counts: np.ndarray           # (H, W): samples used per pixel (all replicates)
+    std_error: np.ndarray        # (H, W): estimated standard error of each estimate
+    rounds: list = field(default_factory=list)   # per round: active pixels, samples, time
+    time_s: float = 0.0
+
+    @property
+    def total_samples(self) -> int:
+        return int(self.counts.sum())
+
+
+def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
+                       target: float | None = None, replicates: int = 4, seed: int = 0,
+                       floor: float = 1e-2, sensor: int = 0) -> ProgressiveResult:
+    """Render in rounds; adaptively when ``target`` (a relative standard error) is given.
+
+    Counts are per pixel over all replicates: ``start_spp`` in the first round, doubling
+    per round while a pixel is active, never above ``max_spp``. Both must be multiples of
+    ``replicates`` with power-of-two quotients. Without ``target`` every pixel reaches
+    ``max_spp`` (uniform progressive rendering). The relative error of pixel value v is
+    se / max(|v|, floor).
+    """
+    import drjit as dr
+    import mitsuba as mi
+    if replicates < 2:
+        raise ValueError(f"replicates must be >= 2 (the error estimate needs two), got {replicates}")
+    for name, value in (("start_spp", start_spp), ("max_spp", max_spp)):
+        per = value // replicates
+        if value % replicates or per < 1 or per & (per - 1):
+            raise ValueError(f"{name} must be replicates x a power of two "
+                             f"(replicates={replicates}), got {value}")
+    if max_spp < start_spp:
+        raise ValueError(f"max_spp ({max_spp}) must be >= start_spp ({start_spp})")
+    if target is not None and not target > 0:
+        raise ValueError(f"target must be a positive relative error, got {target}")
+    if not dr.is_jit_v(mi.Float):
+        raise RuntimeError("render_progressive needs a JIT variant (llvm_ad_* or cuda_ad_*)")
+    if mi.is_spectral:
+        raise RuntimeError("render_progressive supports mono and rgb variants")
+
+    sensor_obj = scene.sensors()[sensor]
+    integrator = scene.integrator()
+    film = sensor_obj.film()
+    width, height = (int(v) for v in film.crop_size())
+    if tuple(film.crop_offset()) != (0, 0) or tuple(film.size()) != (width, height):
+        raise ValueError("render_progressive does not support film crop windows")
+    channels = 1 if mi.is_monochromatic else 3
+    pixels = width * height
+    sampler = _lowdisc_sampler(scene, sensor)
+    saved = sampler.config["capacity"]
+    sampler.set_max_sample_count(max_spp // replicates)
+
+    sums = np.zeros((replicates, pixels, channels))
+    counts = np.zeros(pixels, dtype=np.int64)          # per replicate
+    active = np.arange(pixels, dtype=np.int64)
+    per_rep = start_spp // replicates
+    rounds, start = [], time.perf_counter()
+    try:
+        while active.size:
+            t0 = time.perf_counter()
+            already = counts[active[0]]
+            add = per_rep if already == 0 else already      # double the prefix
+            add = min(add, max_spp // replicates - already)
+            lanes = active.size * replicates * add
+            lane = dr.arange(mi.UInt32, lanes)
+            # Opaque round constants: every round reuses one compiled kernel.
+            add_v = dr.opaque(mi.UInt32, add)
+            slot = lane // add_v                             # (pixel, replicate) slot
+            pix = mi.UInt32(np.repeat(active, replicates).astype(np.uint32))
+            rep = mi.UInt32(np.tile(np.arange(replicates, dtype=np.uint32), active.size))
+            slot_pixel = dr.gather(mi.UInt32, pix, slot)
+            slot_rep = dr.gather(mi.UInt32, rep, slot)
+            index = lane - slot * add_v + dr.opaque(mi.UInt32, int(already))
+            key_seed = dr.opaque(mi.UInt32, seed) + slot_rep * 0x9E3779B1
+            sampler.seed_lanes(key_seed, slot_pixel, index, pixels)
+            values = _trace(scene, sensor_obj, integrator, sampler, slot_pixel, width, height)
+            acc = dr.zeros(mi.Float, active.size * replicates * channels)
+            for c in range(channels):
+                dr.scatter_reduce(dr.ReduceOp.Add, acc, values[c], slot * channels + c)
+            part = np.array(acc, dtype=np.float64).reshape(active.size, replicates, channels)
+            sums[:, active, :] += part.transpose(1, 0, 2)
+            counts[active] += add
+            dr.sync_thread()
+            rounds.append({"round": len(rounds), "active_pixels": int(active.size),
+                           "samples": int(lanes), "time_s": time.perf_counter() - t0})
+            done = counts[active] >= max_spp // replicates
+            if target is not None:
+                se, mean = _replicate_error(sums[:, active, :], counts[active])
+                rel = se / np.maximum(np.abs(mean.mean(axis=1)), floor)
+                done |= rel <= target
+            active = active[~done]
+    finally:
+        sampler.config["capacity"] = saved
+    total_time = time.perf_counter() - start
+    se, mean = _replicate_error(sums, counts)
+    shape = (height, width) if channels == 1 else (height, width, channels)
+    image = (mean[:, 0] if channels == 1 else mean).reshape(shape)
+    return ProgressiveResult(image=image, counts=(counts * replicates).reshape(height, width),
+                             std_error=se.reshape(height, width), rounds=rounds,
+                             time_s=total_time)
+
+
+def _replicate_error(sums, counts):
+    """Per-pixel mean and standard error from per-replicate sums (R, P, C), counts (P,)."""
+    reps = sums.shape[0]
+    means = sums / np.maximum(counts, 1)[None, :, None]       # (R, P, C)
+    mean = means.mean(axis=0)                                  # (P, C)
+    lum = means.mean(axis=2)                                   # (R, P): grey value
+    se = lum.std(axis=0, ddof=1) / np.sqrt(reps)
+    return se, mean
+
+
+def _trace(scene, sensor, integrator, sampler, pixel, width, height):
+    """Radiance of one camera sample per lane, as Mitsuba's render loop computes it."""
+    import drjit as dr
+    import mitsuba as mi
+    pos = mi.Vector2f(mi.Float(pixel % width), mi.Float(pixel // width)) + sampler.next_2d()
+    aperture = sampler.next_2d() if sensor.needs_aperture_sample() else mi.Point2f(0.5)
+    time_ = mi.Float(sensor.shutter_open())
+    if sensor.shutter_open_time() > 0:
+        time_ += sampler.next_1d() * sensor.shutter_open_time()
+    ray, weight = sensor.sample_ray_differential(time_, 0.5, pos / mi.Vector2f(width, height),
+                                                 aperture)
+    ray.scale_differential(dr.rsqrt(float(max(1, sampler.sample_count()))))
+    spec, _, _ = integrator.sample(scene, sampler, ray, None, True)
+    value = spec * weight
+    return [value[c] for c in range(len(value))]

@@ -1,0 +1,75 @@
+"""The study: the paper's experiments rebuilt inside Mitsuba 3, run by ``lowdisc study``.
+
+``build_jobs`` turns a ``StudyConfig`` into jobs, ``run_study`` runs them (resuming a
+previous run in the same directory), collects ``results.json`` / ``results.csv`` and
+writes the report. Each part lives in its own module: ``patterns`` (the 2D study, Tables
+1-5 and error against time), ``lights`` (spherical-triangle light sampling),
+``adaptive`` and ``tables`` (progressive sampling and look-up tables).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .specs import StudyConfig, spec
+from .store import ResultStore, job_id
+from .runner import Job, run_jobs
+
+
+def build_jobs(config: StudyConfig, out_dir: Path) -> list[Job]:
+    from . import patterns
+    jobs: list[Job] = []
+    if "patterns" in config.parts or "curves" in config.parts:
+        wanted = set()
+        if "patterns" in config.parts:
+            wanted |= {(s, n) for s in config.samplers for n in config.spp}
+        if "curves" in config.parts:
+            wanted |= {(s, n) for s in config.curve_samplers if s in config.samplers
+                       for n in config.curve_spp}
+        order = {s: i for i, s in enumerate(config.samplers)}
+        for pattern in config.patterns:
+            for label, n in sorted(wanted, key=lambda t: (t[1], order.get(t[0], 99))):
+                sp = spec(label)
+                jid = job_id(kind="render", scene=pattern, sampler=label, spp=n,
+                             size=config.size, seeds=list(config.seeds), repeats=config.repeats)
+                jobs.append(Job(jid, "patterns", "mono", f"{pattern} {label} {n} spp",
+                                _bind(patterns.render_job, pattern, sp, n, seeds=config.seeds,
+                                      repeats=config.repeats, size=config.size,
+                                      out_dir=out_dir)))
+    if "patterns" in config.parts:
+        for label in config.samplers:
+            for n in config.spp:
+                sp = spec(label)
+                jid = job_id(kind="pointset", sampler=label, spp=n,
+                             pixels=config.discrepancy_pixels)
+                jobs.append(Job(jid, "pointsets", "mono", f"discrepancy {label} {n}",
+                                _bind(patterns.pointset_job, sp, n,
+                                      pixels=config.discrepancy_pixels)))
+    return jobs
+
+
+def _bind(fn, *args, **kwargs):
+    def run(variant: str):
+        return fn(*args, variant=variant, **kwargs)
+    return run
+
+
+def run_study(config: StudyConfig, out_dir: Path, variant: str | None = None,
+              progress: bool = True) -> dict:
+    from .. import variants
+    out_dir = Path(out_dir)
+    store = ResultStore(out_dir)
+    store.check_writable()
+    chosen: dict[str, str] = {}
+
+    def variant_for(colour: str) -> str:
+        if colour not in chosen:
+            chosen[colour] = variants.in_colour(variant, colour)
+        return variants.set_variant(chosen[colour])
+
+    jobs = build_jobs(config, out_dir)
+    counts = run_jobs(jobs, store, variant_for, progress=progress)
+    rows = store.collect()
+    from . import report
+    report.write_report(config, rows, out_dir)
+    return {**counts, "rows": len(rows), "out_dir": str(out_dir)}

@@ -1,0 +1,134 @@
+"""The 2D part of the study: the paper's two patterns rendered under every sampler.
+
+One job renders one (pattern, sampler, spp) at one image size: a warm-up render (it traces
+the Python plugins and compiles the kernel, or loads it from Dr.Jit's cache), then one timed
+render per seed, and more timed renders with throw-away seeds until ``repeats`` timings
+exist. Each seed's image is written as EXR and scored against the exact pixel averages
+(``lowdisc.references``) and against the paper's protocol, a jittered (``stratified``)
+render at 256 spp.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import images, references
+from ..metrics import image_error
+from .specs import SamplerSpec
+
+PAPER_REFERENCE_SPP = 256
+PAPER_REFERENCE_SEED = 977
+
+
+def exact_reference(pattern: str, size: int) -> np.ndarray:
+    if pattern == "zoneplate":
+        return references.zoneplate(size, size)
+    if pattern == "diagonal_grid":
+        return references.diagonal_grid(size, size)
+    raise ValueError(f"unknown pattern {pattern!r}; choose zoneplate or diagonal_grid")
+
+
+def _render(scene, seed):
+    import drjit as dr
+    import mitsuba as mi
+    start = time.perf_counter()
+    image = mi.render(scene, seed=seed)
+    dr.eval(image)
+    dr.sync_thread()
+    return image, time.perf_counter() - start
+
+
+def load_pattern_scene(pattern: str, spec: SamplerSpec, spp: int, size: int):
+    from ..mitsuba.scenes import load_scene
+    return load_scene(pattern, sampler=spec.type, spp=spp, sampler_props=spec.props_dict,
+                      width=size, height=size)
+
+
+def paper_reference(pattern: str, size: int, out_dir: Path) -> np.ndarray:
+    """The paper's reference: jittered sampling at 256 spp (cached as EXR in out_dir)."""
+    path = Path(out_dir) / "references" / f"{pattern}-{size}-stratified{PAPER_REFERENCE_SPP}.exr"
+    if path.is_file():
+        return images.read_exr(path).astype(np.float64)
+    from .specs import spec
+    scene = load_pattern_scene(pattern, spec("stratified"), PAPER_REFERENCE_SPP, size)
+    image, _ = _render(scene, PAPER_REFERENCE_SEED)
+    images.write_exr(path, image)
+    return images.read_exr(path).astype(np.float64)
+
+
+def render_job(pattern: str, spec: SamplerSpec, spp: int, *, seeds, repeats: int, size: int,
+               variant: str, out_dir: Path, save_images: bool = True) -> list[dict]:
+    """Render and score one (pattern, sampler, spp); one row per seed."""
+    import mitsuba as mi
+    out_dir = Path(out_dir)
+    exact = exact_reference(pattern, size)
+    paper_ref = paper_reference(pattern, size, out_dir)
+    scene = load_pattern_scene(pattern, spec, spp, size)
+    rendered = scene.sensors()[0].sampler().sample_count()
+
+    _, warm_s = _render(scene, 10_000 + seeds[0])
+    timings, rows = [], []
+    for seed in seeds:
+        image, elapsed = _render(scene, int(seed))
+        timings.append(elapsed)
+        a = images.as_array(image).astype(np.float64)
+        name = f"{pattern}-{size}-{spec.label}-{spp}spp-seed{seed}"
+        rel = None
+        if save_images:
+            rel = f"images/{name}.exr"
+            images.write_exr(out_dir / rel, a)
+        rows.append({
+            "part": "patterns", "pattern": pattern, "sampler": spec.label, "type": spec.type,
+            "scramble": spec.scramble, "group": spec.group, "paper_name": spec.paper_name,
+            "spp": int(spp), "spp_rendered": int(rendered), "seed": int(seed),
+            "variant": variant, "width": size, "height": size, "time_s": elapsed,
+            "rmse_exact": image_error.rmse(a, exact),
+            "rmse_paper_reference": image_error.rmse(a, paper_ref),
+            "nan_pixels": int(np.count_nonzero(~np.isfinite(a))), "image": rel,
+        })
+    for r in range(max(0, repeats - len(seeds))):
+        timings.append(_render(scene, 20_000 + r)[1])
+    median = float(np.median(timings))
+    for row in rows:
+        row["time_median_s"] = median
+        row["time_repeats"] = len(timings)
+        row["warmup_s"] = warm_s
+        row["compile_s"] = max(0.0, warm_s - median)
+    del scene
+    mi.Log(mi.LogLevel.Debug, f"rendered {pattern} {spec.label} {spp}")
+    return rows
+
+
+def pixel_point_sets(spec: SamplerSpec, spp: int, pixels: int, seed: int = 0) -> np.ndarray:
+    """The first-pair samples of ``pixels`` pixels, shape (pixels, spp_rendered, 2), read
+    from the sampler exactly as the render loop lays out its wavefront."""
+    import mitsuba as mi
+    from ..mitsuba import register
+    register()
+    sampler = mi.load_dict(spec.sampler_dict(spp))
+    n = sampler.sample_count()
+    sampler.set_samples_per_wavefront(n)
+    sampler.seed(seed, pixels * n)
+    p = sampler.next_2d()
+    return np.stack([np.array(p.x), np.array(p.y)], axis=-1).reshape(pixels, n, 2)
+
+
+def pointset_job(spec: SamplerSpec, spp: int, *, pixels: int, variant: str) -> list[dict]:
+    """Discrepancy of the per-pixel point sets: exact D*, L2-star, the paper's estimator."""
+    from ..metrics import discrepancy
+    sets = pixel_point_sets(spec, spp, pixels).astype(np.float64)
+    star = [discrepancy.star_discrepancy(s) for s in sets]
+    l2 = [discrepancy.l2_star_discrepancy(s) for s in sets]
+    paper = [discrepancy.paper_discrepancy(s, draws=65536, seed=i) for i, s in enumerate(sets)]
+    return [{
+        "part": "pointsets", "sampler": spec.label, "type": spec.type,
+        "scramble": spec.scramble, "group": spec.group, "paper_name": spec.paper_name,
+        "spp": int(spp), "spp_rendered": int(sets.shape[1]), "pixels": int(pixels),
+        "variant": variant, "star_discrepancy": float(np.mean(star)),
+        "star_discrepancy_sd": float(np.std(star)), "l2_star_discrepancy": float(np.mean(l2)),
+        "paper_discrepancy": float(np.mean(paper)),
+        "paper_discrepancy_sd": float(np.std(paper)),
+    }]

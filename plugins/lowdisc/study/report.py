@@ -1,0 +1,349 @@
+"""The study report: tables, plots and findings in words, from results rows only.
+
+Everything here reads the rows that the jobs wrote (``results.json``), so a report can be
+rebuilt, or re-plotted, without rendering again (``write_report``). Each part of the study
+contributes a section; parts without rows are left out.
+"""
+
+from __future__ import annotations
+
+import datetime
+import platform
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from . import paper
+from .document import Document
+from .store import atomic_write_text
+
+
+def _fmt(x, digits=4):
+    if x is None or (isinstance(x, float) and not np.isfinite(x)):
+        return "-"
+    if isinstance(x, (int, np.integer)):
+        return str(x)
+    return f"{x:.{digits}g}"
+
+
+def _group(rows, *keys):
+    out = defaultdict(list)
+    for r in rows:
+        out[tuple(r.get(k) for k in keys)].append(r)
+    return out
+
+
+def _order(labels, config):
+    rank = {s: i for i, s in enumerate(config.samplers)}
+    return sorted(labels, key=lambda s: rank.get(s, 999))
+
+
+# -- the 2D part ----------------------------------------------------------------------
+
+def pattern_summary(rows):
+    """{(pattern, sampler, spp): dict(time, rmse mean/sd, paper-ref rmse, rendered spp)}."""
+    out = {}
+    for (pattern, sampler, spp), rs in _group([r for r in rows if r["part"] == "patterns"],
+                                              "pattern", "sampler", "spp").items():
+        e = np.array([r["rmse_exact"] for r in rs])
+        p = np.array([r["rmse_paper_reference"] for r in rs])
+        out[(pattern, sampler, spp)] = {
+            "time": rs[0]["time_median_s"], "rmse": float(e.mean()),
+            "rmse_sd": float(e.std(ddof=1)) if len(e) > 1 else float("nan"),
+            "rmse_paper": float(p.mean()), "rendered": rs[0]["spp_rendered"],
+            "seeds": len(rs), "scramble": rs[0]["scramble"], "group": rs[0]["group"],
+            "paper_name": rs[0]["paper_name"], "compile": rs[0]["compile_s"],
+            "nan": sum(r["nan_pixels"] for r in rs), "variant": rs[0]["variant"],
+        }
+    return out
+
+
+def _pattern_tables(doc, config, rows, out_dir):
+    summary = pattern_summary(rows)
+    if not summary:
+        return summary
+    spps = [n for n in config.spp]
+    patterns = sorted({k[0] for k in summary}, key=lambda p: config.patterns.index(p)
+                      if p in config.patterns else 9)
+    variant = next(iter(summary.values()))["variant"]
+    doc.heading("The 2D study: the paper's Tables 1-5 again")
+    doc.para(f"Both patterns at {config.size}x{config.size} pixels, rendered in Mitsuba "
+             f"(`{variant}`, one bounce, box filter), {len(config.seeds)} seed(s) per "
+             f"configuration; times are the median of {config.repeats} warm renders. "
+             "Rows `*-none` are the paper's unrandomised sequences; `independent` stands for "
+             "rand(), `stratified` for jittered sampling; rows without a suffix are our "
+             "randomised defaults. `rendered` is the count the sampler actually used "
+             "(Mitsuba's `orthogonal` and `ldsampler` round it).")
+    for pattern in patterns:
+        labels = _order({k[1] for k in summary if k[0] == pattern}, config)
+        header = ["sampler"] + [f"{n} spp: time s (x indep.)" for n in spps]
+        table = []
+        for s in labels:
+            cells = [s]
+            for n in spps:
+                v = summary.get((pattern, s, n))
+                base = summary.get((pattern, "independent", n))
+                if v is None:
+                    cells.append("-")
+                    continue
+                ratio = f" (x{v['time'] / base['time']:.2f})" if base else ""
+                rendered = f" [{v['rendered']}]" if v["rendered"] != n else ""
+                cells.append(f"{v['time']:.3f}{ratio}{rendered}")
+            table.append(cells)
+        doc.table(header, table, f"Render time, {pattern} (Tables 1-2). [n]: rendered count.")
+        header = ["sampler"] + [f"{n} spp: RMSE exact" for n in spps] + \
+                 [f"{n} spp: vs jittered-256" for n in spps]
+        table = []
+        for s in labels:
+            cells = [s]
+            for n in spps:
+                v = summary.get((pattern, s, n))
+                if v is None:
+                    cells.append("-")
+                else:
+                    sd = f" ± {v['rmse_sd']:.2g}" if np.isfinite(v["rmse_sd"]) else ""
+                    cells.append(f"{v['rmse']:.4g}{sd}")
+            for n in spps:
+                v = summary.get((pattern, s, n))
+                cells.append("-" if v is None else f"{v['rmse_paper']:.4g}")
+            table.append(cells)
+        doc.table(header, table, f"RMS error, {pattern} (Tables 4-5): against the exact "
+                  "pixel averages (mean ± sd over seeds), and against the paper's "
+                  "reference, a stratified render at 256 spp.")
+    return summary
+
+
+def _pointset_table(doc, config, rows):
+    ps = {(r["sampler"], r["spp"]): r for r in rows if r["part"] == "pointsets"}
+    if not ps:
+        return ps
+    labels = _order({k[0] for k in ps}, config)
+    spps = sorted({k[1] for k in ps})
+    header = ["sampler"] + [f"{n}: {m}" for n in spps for m in ("D*", "L2*", "paper est.")]
+    table = []
+    for s in labels:
+        cells = [s]
+        for n in spps:
+            r = ps.get((s, n))
+            cells += ["-"] * 3 if r is None else [
+                _fmt(r["star_discrepancy"]), _fmt(r["l2_star_discrepancy"]),
+                _fmt(r["paper_discrepancy"])]
+        table.append(cells)
+    pixels = next(iter(ps.values()))["pixels"]
+    doc.table(header, table, f"Discrepancy of the per-pixel point sets (Table 3), mean over "
+              f"{pixels} pixels: exact star discrepancy, L2-star, and the paper's estimator "
+              "(mean |n/N - ab| over 65536 random anchored boxes).")
+    return ps
+
+
+def _paper_comparison(doc, config, summary, ps):
+    if not summary:
+        return
+    doc.heading("Beside the paper's numbers", 3)
+    doc.para("Units differ (1997 CPU seconds, an unstated pixel scale), so we compare ratios "
+             "to rand() at the same spp and orderings. Ratios below 1 beat rand().")
+    for pattern in ("zoneplate", "diagonal_grid"):
+        if not any(k[0] == pattern for k in summary):
+            continue
+        header = ["method"] + [f"{n}: {what}" for n in paper.SPP
+                               for what in ("time paper", "time ours", "RMS paper", "RMS ours")]
+        table = []
+        for m in paper.METHODS:
+            label = paper.SAMPLER_OF[m]
+            cells = [f"{m} ({label})"]
+            for i, n in enumerate(paper.SPP):
+                ours, base = summary.get((pattern, label, n)), summary.get((pattern, "independent", n))
+                pt = paper.TIME[pattern][m][i] / paper.TIME[pattern]["rand()"][i]
+                pr = paper.RMS[pattern][m][i] / paper.RMS[pattern]["rand()"][i]
+                ot = ours["time"] / base["time"] if ours and base else None
+                orr = ours["rmse_paper"] / base["rmse_paper"] if ours and base else None
+                cells += [f"{pt:.2f}", _fmt(ot, 3), f"{pr:.2f}", _fmt(orr, 3)]
+            table.append(cells)
+        doc.table(header, table, f"{pattern}: time and RMS error (against jittered-256, the "
+                  "paper's protocol) as ratios to rand().")
+    if ps:
+        header = ["method"] + [f"{n}: {w}" for n in paper.SPP for w in ("paper", "ours")]
+        table = []
+        for m in paper.METHODS:
+            label = paper.SAMPLER_OF[m]
+            cells = [f"{m} ({label})"]
+            for i, n in enumerate(paper.SPP):
+                r = ps.get((label, n))
+                cells += [_fmt(paper.DISCREPANCY[m][i]), _fmt(r["paper_discrepancy"]) if r else "-"]
+            table.append(cells)
+        doc.table(header, table, "Table 3: the paper's discrepancy estimator, theirs and ours "
+                  "(same estimator, same units).")
+
+
+def conclusions_2d(summary, ps, spp):
+    """One sentence per conclusion of the paper's section 4: does it hold here?"""
+    out = []
+    if not summary:
+        return out
+    missing = [m for m in paper.METHODS
+               if not any(k[1] == paper.SAMPLER_OF[m] for k in summary)]
+    if missing:
+        return [f"The paper's conclusions are judged only when all six of its methods are "
+                f"run; missing here: {', '.join(missing)}."]
+    patterns = sorted({k[0] for k in summary})
+    paper_labels = [paper.SAMPLER_OF[m] for m in paper.METHODS]
+    names = {v: k for k, v in paper.SAMPLER_OF.items()}
+
+    def ranked(key, pattern, n):
+        vals = [(summary[(pattern, s, n)][key], s) for s in paper_labels
+                if (pattern, s, n) in summary]
+        return [s for _, s in sorted(vals)]
+
+    for pattern in patterns:
+        order = ranked("time", pattern, spp)
+        if order:
+            fastest = order[0]
+            t = {s: summary[(pattern, s, spp)]["time"] for s in order}
+            spread = max(t.values()) / min(t.values())
+            out.append(f"**Fastest ({pattern}, {spp} spp).** The paper found Sobol fastest. "
+                       f"Here the fastest of the paper's six is {names[fastest]} "
+                       f"(`{fastest}`), and the slowest takes only {spread:.2f}x its time: in a "
+                       "JIT renderer sample generation is fused into the kernel, so the "
+                       "generators' cost differences of 1997 (up to 5x) shrink to this.")
+        order = ranked("rmse", pattern, spp)
+        if order:
+            best = ", ".join(f"{names[s]}" for s in order[:2])
+            holds = set(order[:2]) == {"sobol-none", "gfsr-none"}
+            out.append(f"**Lowest error ({pattern}, {spp} spp, exact reference).** The paper "
+                       f"found Sobol and GFSR best; here the two best of the six are {best}: "
+                       f"the claim {'holds' if holds else 'does not hold'}.")
+    if ps:
+        vals = [(ps[(s, spp)]["paper_discrepancy"], s) for s in paper_labels
+                if (s, spp) in ps]
+        if vals:
+            order = [s for _, s in sorted(vals)]
+            holds = set(order[:2]) == {"sobol-none", "gfsr-none"}
+            out.append(f"**Lowest discrepancy.** By the paper's estimator the two lowest are "
+                       f"{names[order[0]]} and {names[order[1]]}: the paper's Sobol-and-GFSR "
+                       f"finding {'holds' if holds else 'does not hold'}.")
+    return out
+
+
+def _curves(doc, config, rows, out_dir):
+    summary = pattern_summary(rows)
+    labels = [s for s in config.curve_samplers]
+    patterns = sorted({k[0] for k in summary})
+    if not patterns:
+        return
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    doc.heading("Accuracy against time")
+    fig, axes = plt.subplots(1, len(patterns), figsize=(6.5 * len(patterns), 5), squeeze=False)
+    slopes_rows, budgets_tables = [], []
+    for ax, pattern in zip(axes[0], patterns):
+        curves = {}
+        for s in labels:
+            pts = sorted((n, v["time"], v["rmse"]) for (p, ss, n), v in summary.items()
+                         if p == pattern and ss == s)
+            if len(pts) >= 2:
+                curves[s] = np.array(pts, dtype=float)
+        for s, c in curves.items():
+            ax.loglog(c[:, 1], c[:, 2], "o-", label=s, ms=3)
+            slope = np.polyfit(np.log(c[:, 0]), np.log(c[:, 2]), 1)[0]
+            tslope = np.polyfit(np.log(c[:, 1]), np.log(c[:, 2]), 1)[0]
+            slopes_rows.append([pattern, s, f"{slope:.2f}", f"{tslope:.2f}",
+                                f"{int(c[0, 0])}..{int(c[-1, 0])}"])
+        ax.set_xlabel("render time (s)")
+        ax.set_ylabel("RMSE against the exact reference")
+        ax.set_title(pattern)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+        # Equal time: interpolate each curve in log-log at a few budgets.
+        if curves:
+            lo = max(c[:, 1].min() for c in curves.values())
+            hi = min(c[:, 1].max() for c in curves.values())
+            if hi > lo:
+                budgets = np.geomspace(lo, hi, 3)
+                rows_b = []
+                for b in budgets:
+                    errs = {s: float(np.exp(np.interp(np.log(b), np.log(c[:, 1]),
+                                                      np.log(c[:, 2]))))
+                            for s, c in curves.items()}
+                    win = min(errs, key=errs.get)
+                    rows_b.append([f"{b:.3g}"] + [_fmt(errs[s], 3) for s in curves] + [win])
+                budgets_tables.append((pattern, list(curves), rows_b))
+    fig.tight_layout()
+    path = Path(out_dir) / "plots" / "error_vs_time.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    doc.figure("plots/error_vs_time.png", "RMSE against render time, log-log, one curve per "
+               f"sampler over spp {min(config.curve_spp)}..{max(config.curve_spp)}.")
+    doc.table(["pattern", "sampler", "slope vs spp", "slope vs time", "spp range"],
+              slopes_rows, "Fitted convergence slopes (log RMSE against log spp and log "
+              "time); -0.5 is Monte Carlo's rate, -1 and below is what good QMC reaches on "
+              "smooth pixels, -0.75 what jittering gets at edges.")
+    for pattern, names, rows_b in budgets_tables:
+        doc.table(["time budget s"] + names + ["best"], rows_b,
+                  f"Equal time, {pattern}: the error each sampler reaches in the same time "
+                  "(log-log interpolation of its curve).")
+
+
+def _image_grid(doc, config, rows, out_dir):
+    from .. import images
+    from . import patterns as pattern_part
+    pr = [r for r in rows if r["part"] == "patterns" and r.get("image")]
+    if not pr:
+        return
+    n = min(config.spp)
+    seed = min(config.seeds)
+    chosen = [r for r in pr if r["spp"] == n and r["seed"] == seed]
+    if not chosen:
+        return
+    doc.heading("Images", 3)
+    for pattern in sorted({r["pattern"] for r in chosen}):
+        exact = pattern_part.exact_reference(pattern, config.size)
+        entries = []
+        for r in sorted((r for r in chosen if r["pattern"] == pattern),
+                        key=lambda r: _order([r["sampler"]], config)[0]):
+            img = images.read_exr(Path(out_dir) / r["image"])
+            stem = Path(r["image"]).stem
+            images.write_png(Path(out_dir) / "previews" / f"{stem}.png", img)
+            images.write_error_png(Path(out_dir) / "previews" / f"{stem}-error.png", img, exact,
+                                   scale=0.5)
+            entries.append(f"`{r['sampler']}`: [image](previews/{stem}.png), "
+                           f"[error map](previews/{stem}-error.png)")
+        images.write_png(Path(out_dir) / "previews" / f"{pattern}-exact.png", exact)
+        doc.figure(f"previews/{pattern}-exact.png", f"{pattern}: the exact reference")
+        doc.bullets(entries)
+    doc.para(f"Previews at {n} spp (seed {seed}); error maps show image minus exact "
+             "reference on a blue-white-red scale of ±0.5. Every render is kept as EXR "
+             "under images/.")
+
+
+# -- the report -----------------------------------------------------------------------
+
+SECTIONS = []   # other parts register (doc, config, rows, out_dir) writers here
+
+
+def write_report(config, rows, out_dir) -> Path:
+    out_dir = Path(out_dir)
+    doc = Document(f"lowdisc study ({config.name})")
+    doc.para(f"Generated {datetime.datetime.now().strftime('%Y-%m-%d %H:%M')} on "
+             f"{platform.node()} ({platform.machine()}, {__import__('os').cpu_count()} CPUs). "
+             f"Data: `results.json`, `results.csv` ({len(rows)} rows).")
+    findings = []
+    summary, ps = {}, {}
+    if "patterns" in config.parts:
+        summary = _pattern_tables(doc, config, rows, out_dir)
+        ps = _pointset_table(doc, config, rows)
+        _paper_comparison(doc, config, summary, ps)
+        findings += conclusions_2d(summary, ps, max(config.spp))
+        _image_grid(doc, config, rows, out_dir)
+    if "curves" in config.parts:
+        _curves(doc, config, rows, out_dir)
+    for section in SECTIONS:
+        findings += section(doc, config, rows, out_dir) or []
+    if findings:
+        doc.blocks.insert(1, ("h", 2, "Findings"))
+        doc.blocks.insert(2, ("ul", findings))
+    atomic_write_text(out_dir / "report.md", doc.markdown())
+    atomic_write_text(out_dir / "report.html", doc.html())
+    return out_dir / "report.md"

@@ -1,0 +1,94 @@
+"""What the study compares: sampler configurations, and the quick and full study sizes.
+
+Rows of the paper's tables map onto Mitsuba samplers as follows: Sobol, GFSR, good lattice
+points and Hammersley in their unrandomised form (``scramble="none"``, the same point set
+in every pixel, as the paper used them); rand() is Mitsuba's ``independent`` (a PCG32
+stream per pixel); jittered sampling is Mitsuba's ``stratified``. Beside them: our
+recommended randomised forms (each family's default scramble, plus Halton), and Mitsuba's
+other built-ins ``multijitter``, ``orthogonal`` and ``ldsampler``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class SamplerSpec:
+    label: str                  # unique name in tables and file names
+    type: str                   # Mitsuba plugin type
+    props: tuple = ()           # extra sampler properties, as (key, value) pairs
+    paper_name: str | None = None
+    group: str = "lowdisc"      # "paper", "lowdisc" or "mitsuba"
+
+    @property
+    def props_dict(self) -> dict:
+        return dict(self.props)
+
+    @property
+    def scramble(self) -> str:
+        if "scramble" in self.props_dict:
+            return self.props_dict["scramble"]
+        if self.type in ("sobol", "gfsr", "lattice", "hammersley", "halton"):
+            from .. import sequences
+            return sequences.family(self.type).DEFAULT_SCRAMBLE
+        return "builtin"
+
+    def sampler_dict(self, spp: int) -> dict:
+        return {"type": self.type, "sample_count": int(spp), **self.props_dict}
+
+
+def _none(kind, paper_name):
+    return SamplerSpec(f"{kind}-none", kind, (("scramble", "none"),), paper_name, "paper")
+
+
+PAPER = (
+    _none("sobol", "Sobol"),
+    _none("gfsr", "GFSR"),
+    _none("lattice", "Good Lattice Points"),
+    _none("hammersley", "Hammersley"),
+    SamplerSpec("independent", "independent", (), "rand()", "paper"),
+    SamplerSpec("stratified", "stratified", (), "Jittered", "paper"),
+)
+RECOMMENDED = tuple(SamplerSpec(k, k) for k in ("sobol", "gfsr", "lattice", "hammersley", "halton"))
+MITSUBA = tuple(SamplerSpec(k, k, (), None, "mitsuba") for k in ("multijitter", "orthogonal",
+                                                                  "ldsampler"))
+ALL = PAPER + RECOMMENDED + MITSUBA
+BY_LABEL = {s.label: s for s in ALL}
+MITSUBA_BUILTINS = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
+
+
+def spec(label: str) -> SamplerSpec:
+    if label not in BY_LABEL:
+        raise ValueError(f"unknown sampler {label!r}; choose from {', '.join(BY_LABEL)}")
+    return BY_LABEL[label]
+
+
+PATTERNS = ("zoneplate", "diagonal_grid")
+
+
+@dataclass
+class StudyConfig:
+    """Sizes of one study run. ``quick()`` is the default; ``full()`` the paper's size."""
+    name: str
+    size: int
+    spp: tuple
+    seeds: tuple
+    repeats: int                          # timed renders per (scene, sampler, spp)
+    patterns: tuple = PATTERNS
+    samplers: tuple = tuple(s.label for s in ALL)
+    curve_spp: tuple = (4, 16, 64, 256)    # error against time
+    curve_samplers: tuple = ("sobol", "gfsr", "lattice", "hammersley", "halton",
+                             "independent", "stratified", "multijitter", "ldsampler")
+    discrepancy_pixels: int = 16
+    parts: tuple = ("patterns", "curves", "lights", "adaptive", "tables")
+    extra: dict = field(default_factory=dict)
+
+    @classmethod
+    def quick(cls) -> "StudyConfig":
+        return cls("quick", size=128, spp=(16, 64, 256), seeds=(0,), repeats=3)
+
+    @classmethod
+    def full(cls) -> "StudyConfig":
+        return cls("full", size=512, spp=(16, 64, 256), seeds=(0, 1, 2, 3, 4), repeats=5,
+                   curve_spp=(4, 8, 16, 32, 64, 128, 256, 512, 1024), discrepancy_pixels=64)
