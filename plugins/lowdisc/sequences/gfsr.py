@@ -477,14 +477,9 @@ def check_count(n: int, **params) -> int:
     return int(n)
 
 
-def index_bits(n: int) -> int:
-    """Bits that indices below ``n`` need (at least 1)."""
-    return max(1, (int(n) - 1).bit_length())
+index_bits = hashing.index_bits
 
 
-def _shuffle_low(j, key, bits: int):
-    """Nested shuffle of the low ``bits`` bits of j (a bijection of [0, 2^bits))."""
-    return hashing.nested_uniform_scramble(j << (BITS - bits), key) >> (BITS - bits)
 
 
 MAX_STREAM_WORDS = 1 << 28  # the unrandomised global stream's table: at most 1 GiB
@@ -518,7 +513,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     table = table_words(2 << bits, trinomial, delay)
     pair_word = hashing.word(pair, like=j)
     if scramble == "none":
-        i = _shuffle_low(j, hashing.hash_words(pair_word, 0x6F5E), bits)
+        i = hashing.shuffle_low_bits(j, hashing.hash_words(pair_word, 0x6F5E), bits)
         if isinstance(pair, (int, np.integer)):
             i = j if pair == 0 else i
         else:
@@ -536,7 +531,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
                 "allowed; render fewer pixels or samples, or use scramble 'xor' or 'owen'")
         return _gather_point(table_words(length, trinomial, delay), g)
     pk = hashing.hash_combine(key, pair_word)
-    i = _shuffle_low(j, pk ^ 0x11, bits)
+    i = hashing.shuffle_low_bits(j, pk ^ 0x11, bits)
     w0, w1 = _gather_point(table, i)
     if scramble == "owen":
         return (hashing.nested_uniform_scramble(w0, pk ^ 0x12),

@@ -83,9 +83,7 @@ def check_count(n, **params) -> int:
     return int(n)
 
 
-def index_bits(n: int) -> int:
-    """Bits that indices below ``n`` need (at least 1)."""
-    return max(1, (int(n) - 1).bit_length())
+index_bits = hashing.index_bits
 
 
 def _capacity(n: int, capacity) -> int:
@@ -147,7 +145,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     if _is_int(pair) and pair == 0:
         i = j
     else:
-        i = _shuffle_low(j, pk ^ 0x1, bits)
+        i = hashing.shuffle_low_bits(j, pk ^ 0x1, bits)
         if not _is_int(pair):
             i = arrays.select(pair == 0, j, i)
     if scramble == "none":
@@ -160,7 +158,3 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     return (radical_inverse.scrambled_radical_inverse_words(i, 2, scramble, pk ^ 0x2, digits2),
             radical_inverse.scrambled_radical_inverse_words(i, 3, scramble, pk ^ 0x3, digits3))
 
-
-def _shuffle_low(j, key, bits: int):
-    """Nested shuffle of the low ``bits`` bits of j (a bijection of [0, 2^bits))."""
-    return hashing.nested_uniform_scramble(j << (32 - bits), key) >> (32 - bits)

@@ -126,25 +126,6 @@ def _check_capacity(n: int, capacity) -> None:
                          f"the set changes with its size and cannot extend (got {capacity!r})")
 
 
-def _permutation(j, n: int, key):
-    """A seeded permutation of [0, n) in which every output bit depends on every input bit.
-
-    ``hashing.permute_index`` shuffles a power of two nestedly (each bit of j permuted as a
-    function of the bits above it), which keeps j's leading bits, i.e. the leading bits of
-    j/n: padding with it would make the first coordinate of every pair a function of the
-    first coordinate of pair 0 at every coarse scale. Following that shuffle by the nested
-    shuffle of the reversed bits (each bit a function of the bits below it) mixes both
-    ways. Other n use ``permute_index``, whose cycle-walking bijection mixes both ways.
-    """
-    bits = n.bit_length() - 1
-    if n != 1 << bits or n == 1:
-        return hashing.permute_index(j, n, key)
-    # bits of j in the leading bits of a word: nested shuffle of j/n as a binary fraction
-    i = hashing.nested_uniform_scramble(j << (32 - bits), key ^ 0x4) >> (32 - bits)
-    # bit-reversed: nested shuffle of Phi_2(i), whose leading bits are i's trailing bits
-    return arrays.brev(hashing.nested_uniform_scramble(arrays.brev(i), key ^ 0x5)) & (n - 1)
-
-
 def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
                 pixel=0, **params):
     """Words of dimension pair ``pair`` of sample ``j`` (< n) of the pixel keyed ``key``.
@@ -154,7 +135,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     (0, m, 2)-net. Later pairs are padding (Kollig and Keller 2002): point pi(j) of the same
     set with its own randomisation keys, pi a permutation of [0, n) keyed by
     hash_combine(key, pair) in which every output bit depends on every input bit
-    (``_permutation``). Every pair is the whole set, so it is as well stratified as the
+    (``hashing.permute_index``). Every pair is the whole set, so it is as well stratified as the
     position, and the pairs are decorrelated by their independent permutations. (A nested
     index shuffle, as Sobol padding uses, would not do here: it keeps the leading bits of
     j and so of j/n.)
@@ -178,7 +159,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     if isinstance(pair, (int, np.integer)) and pair == 0:
         i = j
     else:
-        i = _permutation(j, n, pk)
+        i = hashing.permute_index(j, n, pk)
         if not isinstance(pair, (int, np.integer)):
             i = arrays.select(pair == 0, j, i)
     if scramble == "none":

@@ -14,8 +14,10 @@ backend.
   exactly the nested structure of Owen's scrambling), reverse again. Applied to a point
   coordinate it is Owen scrambling; applied to a sample *index* it is an index shuffle that
   maps every aligned block of 2^m indices onto an aligned block of 2^m indices.
-- ``permute_index``: a seeded bijection of [0, n) for any n (nested shuffle when n is a
-  power of two, cycle walking otherwise).
+- ``shuffle_low_bits``: the nested (prefix-keeping) shuffle of [0, 2^bits) with which
+  sequences pad their later dimension pairs.
+- ``permute_index``: a keyed pseudo-random permutation of [0, n) for any n (Feistel network
+  and cycle walking), with which point sets pad theirs.
 """
 
 from __future__ import annotations
@@ -91,50 +93,71 @@ def digital_shift(x, seed):
     return x ^ mix32(seed)
 
 
-def _masked_bijection(x, seed, bits: int):
-    """Seeded bijection of [0, 2^bits) (bits >= 1), used for cycle walking."""
-    mask = (1 << bits) - 1
-    shift = max(1, bits // 2)
-    x = (x ^ seed) & mask
-    x = (x * 0x2C1B3C6D + (seed >> 3)) & mask
-    x = x ^ (x >> shift)
-    x = (x * 0x297A2D39) & mask
-    x = x ^ (x >> shift)
-    x = (x + (seed >> 11)) & mask
-    return x ^ (x >> max(1, (bits + 2) // 3))
+def index_bits(n: int) -> int:
+    """Bits that indices below ``n`` need (at least 1)."""
+    return max(1, (int(n) - 1).bit_length())
 
 
-def permute_index(j, n: int, seed):
-    """A seeded permutation of [0, n) applied to ``j`` (all j < n).
+def shuffle_low_bits(j, key, bits: int):
+    """Nested shuffle of [0, 2^bits): bit k of the result depends only on bits >= k of j.
 
-    Powers of two use the nested shuffle (aligned sub-blocks stay aligned blocks); other n
-    walk the cycle of a bijection of [0, 2^ceil(log2 n)) until they land below n (on
-    average fewer than two steps).
+    So every aligned block of 2^m indices maps onto an aligned block of 2^m indices: the
+    index shuffle of padded sequences (Burley 2020), which keeps each 2^m prefix of a
+    pixel an aligned block of the sequence (a net, for Sobol). Not a good shuffle of a
+    point set whose coordinate is j/n itself: the leading bits of j survive (use
+    ``permute_index``).
     """
-    if n < 1:
-        raise ValueError(f"n must be >= 1, got {n}")
-    if n == 1:
+    return nested_uniform_scramble(j << (32 - bits), key) >> (32 - bits)
+
+
+FEISTEL_ROUNDS = 8
+
+
+def _feistel(x, round_keys, bits: int):
+    """Keyed bijection of [0, 2^bits): an unbalanced Feistel network with mix32 rounds."""
+    hi_bits, lo_bits = bits - bits // 2, bits // 2
+    for k in round_keys:
+        hi, lo = x >> lo_bits, x & ((1 << lo_bits) - 1)
+        x = (lo << hi_bits) | (hi ^ (hash_combine(k, lo) & ((1 << hi_bits) - 1)))
+        hi_bits, lo_bits = lo_bits, hi_bits
+    return x
+
+
+def permute_index(j, n: int, key):
+    """A keyed pseudo-random permutation of [0, n) applied to ``j`` (all j < n).
+
+    Every output bit depends on every input bit: a Feistel network (Luby and Rackoff 1988)
+    with mix32 round functions permutes [0, 2^ceil(log2 n)), and cycle walking (Black and
+    Rogaway 2002) restricts it to [0, n) in under two steps on average. The domain is small
+    and every permutation is used whole, so more rounds than the asymptotic four are
+    needed: with four, the block counts of (j, pi(j)) fail a pooled chi-square test
+    (tests/test_lattice.py); with eight they pass like random permutations. Point sets pad
+    their later dimension pairs with it. ``key`` is a word or one word per lane. Indices
+    must be below n (numpy checks; in a kernel it is the caller's contract, as every point
+    set has j < n).
+    """
+    if int(n) != n or n < 1:
+        raise ValueError(f"n must be a positive integer, got {n!r}")
+    if not arrays.is_jit(j) and np.any(arrays.u32(j) >= n):
+        # outside [0, n) cycle walking may never return below n
+        raise ValueError(f"j must be in 0..{n - 1} (indices of the {n}-point set)")
+    if n <= 1:
         return j & 0
     bits = (n - 1).bit_length()
+    like = key if arrays.is_jit(key) else j
+    key = word(key, like)
+    round_keys = [hash_combine(key, word(r, like)) for r in range(FEISTEL_ROUNDS)]
+    y = _feistel(j, round_keys, bits)
     if n == 1 << bits:
-        shifted = nested_uniform_scramble(j << (32 - bits), seed)
-        return shifted >> (32 - bits)
-    seed = mix32(seed)
-    y = _masked_bijection(j, seed, bits)
+        return y
     if arrays.is_jit(y):
         import drjit as dr
-
-        def cond(y):
-            return y >= n
-
-        def body(y):
-            return (_masked_bijection(y, seed, bits),)
-
-        (y,) = dr.while_loop((y,), cond, body, labels=("y",), label="lowdisc_permute")
+        (y,) = dr.while_loop((y,), lambda y: y >= n,
+                             lambda y: (_feistel(y, round_keys, bits),),
+                             labels=("y",), label="lowdisc_permute_index")
         return y
-    y = arrays.u32(y).copy()
     todo = y >= n
     while np.any(todo):
-        y[todo] = _masked_bijection(y[todo], seed[todo] if np.ndim(seed) else seed, bits)
+        y = np.where(todo, _feistel(y, round_keys, bits), y).astype(np.uint32, copy=False)
         todo = y >= n
     return y

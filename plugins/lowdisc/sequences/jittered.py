@@ -17,7 +17,7 @@ whatever the rounding, and every value is below 1.
 
 More dimensions: coordinates are taken in pairs (0, 1), (2, 3), ...; each pair is its own
 jittered set, and pair p >= 1 lists its cells in an order shuffled by a seeded
-pseudo-random permutation (``lattice.shuffle_index``; the nested ``hashing.permute_index``
+pseudo-random permutation (``hashing.permute_index``; the nested ``hashing.permute_index``
 would keep the top bit of the cell index, so y of pair p would follow y of pair 0), so
 pairs are stratified but not correlated with each other (padding). An odd last coordinate
 is 1D jittered with N cells, likewise shuffled (dim = 1: N cells in order). ``scramble``
@@ -32,7 +32,6 @@ import warnings
 import numpy as np
 
 from . import arrays, hashing
-from .lattice import shuffle_index
 
 SCRAMBLES = ("none",)
 MAX_POINTS = 1 << 30
@@ -89,7 +88,7 @@ def words(n: int, dim: int = 2, seed: int = 0) -> np.ndarray:
             cell = index
         else:
             order = np.broadcast_to(hashing.hash_words(seed, _ORDER_TAG, p), index.shape)
-            cell = shuffle_index(index, n, order)
+            cell = hashing.permute_index(index, n, order)
         d = 2 * p
         if d + 1 < dim:
             out[:, d] = cell_words(cell % np.uint32(cols), cols, _jitter(seed, index, d))

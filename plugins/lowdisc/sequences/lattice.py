@@ -287,59 +287,10 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
     return arrays.to_float64(w)
 
 
-# --- a well-mixed index permutation, for padding ----------------------------------------
-
-FEISTEL_ROUNDS = 8
-
-
-def _feistel(x, round_keys, bits: int):
-    """Keyed bijection of [0, 2^bits): an unbalanced Feistel network with mix32 rounds."""
-    hi_bits, lo_bits = bits - bits // 2, bits // 2
-    for k in round_keys:
-        hi, lo = x >> lo_bits, x & ((1 << lo_bits) - 1)
-        x = (lo << hi_bits) | (hi ^ (hashing.hash_combine(k, lo) & ((1 << hi_bits) - 1)))
-        hi_bits, lo_bits = lo_bits, hi_bits
-    return x
-
-
-def shuffle_index(j, n: int, key):
-    """A keyed pseudo-random permutation of [0, n) applied to ``j`` (all j < n).
-
-    ``hashing.permute_index`` is nested for powers of two (the top bit of pi(j) is the top
-    bit of j, flipped or not), which is right for digital nets, whose x-order is the
-    bit-reversed index, but makes pi(j)/N and j/N correlated: for a lattice, x of a padded
-    pair would copy x of pair 0. A Feistel network (Luby and Rackoff 1988) with mix32 round
-    functions is a pseudo-random permutation of [0, 2^ceil(log2 n)). The domain is small
-    and every permutation is used whole, so more rounds are needed than the asymptotic four:
-    with four, the block counts of (j, pi(j)) fail a pooled chi-square test
-    (tests/test_lattice.py), with eight they pass it like random permutations; cycle walking
-    (Black and Rogaway 2002) restricts it to [0, n) in under two steps on average. ``key``
-    is one word per lane (numpy: an array of j's shape). Indices must be below n (numpy
-    checks; in a kernel it is the caller's contract, as every point set has j < n).
-    """
-    if not arrays.is_jit(j) and np.any(arrays.u32(j) >= n):
-        # outside [0, n) cycle walking may never return below n
-        raise ValueError(f"j must be in 0..{n - 1} (indices of the {n}-point set)")
-    if n <= 1:
-        return j & 0
-    bits = (n - 1).bit_length()
-    like = key if arrays.is_jit(key) else None
-    round_keys = [hashing.hash_combine(key, hashing.word(r, like))
-                  for r in range(FEISTEL_ROUNDS)]
-    y = _feistel(j, round_keys, bits)
-    if n == 1 << bits:
-        return y
-    if arrays.is_jit(y):
-        import drjit as dr
-        (y,) = dr.while_loop((y,), lambda y: y >= n,
-                             lambda y: (_feistel(y, round_keys, bits),),
-                             labels=("y",), label="lowdisc_lattice_shuffle")
-        return y
-    todo = y >= n
-    while np.any(todo):
-        y = np.where(todo, _feistel(y, round_keys, bits), y).astype(np.uint32, copy=False)
-        todo = y >= n
-    return y
+# The padding permutation of point sets lives in hashing (permute_index): a nested shuffle
+# would keep the leading bits of j, i.e. of x = j/N, so x of a padded pair would copy x of
+# pair 0.
+shuffle_index = hashing.permute_index
 
 
 # --- the per-pixel form used by the Mitsuba sampler (contract in sequences/__init__.py) ---

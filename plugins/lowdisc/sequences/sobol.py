@@ -179,9 +179,7 @@ def check_count(n: int, **params) -> int:
     return n
 
 
-def index_bits(n: int) -> int:
-    """Bits that indices below ``n`` need (at least 1)."""
-    return max(1, (int(n) - 1).bit_length())
+index_bits = hashing.index_bits
 
 
 def _randomise(w, scramble: str, key):
@@ -215,17 +213,14 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
     if scramble == "none":
         pk = hashing.hash_words(pair, 0xD1CE)
-        i = _shuffle_low(j, pk, bits)
+        i = hashing.shuffle_low_bits(j, pk, bits)
         if not (isinstance(pair, int) and pair != 0):
             i = j if isinstance(pair, int) else arrays.select(pair == 0, j, i)
         block = pixel << bits
         return words(block | i, 0), words(block | i, 1)
     pk = hashing.hash_combine(key, pair)
-    i = _shuffle_low(j, pk ^ 0x1, bits)
+    i = hashing.shuffle_low_bits(j, pk ^ 0x1, bits)
     return (_randomise(words(i, 0, bits), scramble, pk ^ 0x2),
             _randomise(words(i, 1, bits), scramble, pk ^ 0x3))
 
 
-def _shuffle_low(j, key, bits: int):
-    """Nested shuffle of the low ``bits`` bits of j (a bijection of [0, 2^bits))."""
-    return hashing.nested_uniform_scramble(j << (BITS - bits), key) >> (BITS - bits)
