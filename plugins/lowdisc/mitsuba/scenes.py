@@ -12,6 +12,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
+
 SCENES_ENV = "LOWDISC_SCENES"
 
 
@@ -54,8 +56,13 @@ def load_scene(name: str, sampler: str | None = None, spp: int | None = None,
         args["sampler"] = sampler
     if spp is not None:
         args["spp"] = str(int(spp))
+    path = scene_path(name)
+    # mi.load_file resolves meshes relative to the scene file; the parser API needs telling.
+    resolver = mi.file_resolver()
+    if str(path.parent) not in [str(p) for p in resolver]:
+        resolver.prepend(str(path.parent))
     config = mi.parser.ParserConfig(mi.variant())
-    state = mi.parser.parse_file(config, str(scene_path(name)), **args)
+    state = mi.parser.parse_file(config, str(path), **args)
     if sampler_props:
         nodes = [n for n in state.nodes if n.type == mi.ObjectType.Sampler]
         if len(nodes) != 1:
@@ -64,3 +71,53 @@ def load_scene(name: str, sampler: str | None = None, spp: int | None = None,
             nodes[0].props[key] = value
     mi.parser.transform_all(config, state)
     return mi.parser.instantiate(config, state)
+
+
+def plane_light_reference(scene, nodes: int = 6):
+    """Exact image of a 'plane under one polygonal light' scene (scenes/plane_*.xml).
+
+    Reads the geometry back from the loaded scene (the light's float32 vertices, its
+    radiance, the plane's albedo, the orthographic camera's footprint), so the reference
+    describes exactly what Mitsuba renders; returns (height, width) float64.
+    """
+    import mitsuba as mi
+    from ..references import plane_light
+    lights = [s for s in scene.shapes() if s.is_emitter()]
+    planes = [s for s in scene.shapes() if not s.is_emitter()]
+    if len(lights) != 1 or len(planes) != 1:
+        raise ValueError("plane_light_reference needs one light shape and one plane")
+    light = lights[0]
+    verts = np.array(light.vertex_positions_buffer(), dtype=np.float64).reshape(-1, 3)
+    faces = np.array(light.faces_buffer(), dtype=np.int64).reshape(-1, 3)
+    if len(faces) != 1:
+        raise ValueError("plane_light_reference supports a single-triangle light")
+    params = mi.traverse(scene)
+    radiance = _uniform_value(params, light.id(), "emitter.radiance.value")
+    albedo = _uniform_value(params, planes[0].id(), "bsdf.reflectance.value")
+    sensor = scene.sensors()[0]
+    width, height = (int(v) for v in sensor.film().crop_size())
+    # Footprint: world points of the film's corners, found by tracing the corner rays.
+    def world_at(u, v):
+        ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f(u, v), mi.Point2f(0.5))
+        o, d = np.array(ray.o).ravel(), np.array(ray.d).ravel()
+        t = -o[2] / d[2]
+        return o + t * d
+    p00, p10, p01 = world_at(0.0, 0.0), world_at(1.0, 0.0), world_at(0.0, 1.0)
+    if abs(p10[1] - p00[1]) > 1e-9 or abs(p01[0] - p00[0]) > 1e-9:
+        raise ValueError("plane_light_reference needs a camera whose film axes are the "
+                         "world x and y axes")
+    return plane_light.pixel_averages(faces_to_vertices(verts, faces[0]), radiance, albedo,
+                                      width, height, (p00[0], p10[0]), (p00[1], p01[1]),
+                                      nodes=nodes)
+
+
+def faces_to_vertices(verts, face):
+    return verts[np.asarray(face)]
+
+
+def _uniform_value(params, shape_id, key):
+    import numpy as np
+    full = f"{shape_id}.{key}"
+    if full not in params:
+        raise ValueError(f"expected a uniform {key} on shape {shape_id!r}")
+    return float(np.array(params[full]).ravel()[0])
