@@ -4,7 +4,9 @@
   light-sampling study (Doi, Yamaguchi and Chiba 1997, section 5.1, done with rectangles as
   well as triangles). Direct illumination only (lowdisc_direct): the effect studied is how
   the light is sampled, so one bounce is all the scene needs. $light_sampling is
-  "solid_angle" (Urena et al. 2013) or "area" (Mitsuba's own).
+  "solid_angle" (Urena et al. 2013) or "area" (Mitsuba's own); $hide_emitters
+  hides the directly visible light (the light study does, so that its error measures
+  light sampling, not the antialiasing of the light's bright edges).
 
   mi.load_file("scenes/cornell_box.xml", sampler="sobol", spp=64) after lowdisc.register().
 -->
@@ -14,9 +16,11 @@
     <default name="width" value="256"/>
     <default name="height" value="256"/>
     <default name="light_sampling" value="solid_angle"/>
+    <default name="hide_emitters" value="false"/>
 
     <integrator type="lowdisc_direct">
         <string name="light_sampling" value="$light_sampling"/>
+        <boolean name="hide_emitters" value="$hide_emitters"/>
     </integrator>
 
     <sensor type="perspective">

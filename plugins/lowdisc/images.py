@@ -58,6 +58,8 @@ def read_exr(path) -> np.ndarray:
         channels = f.channels()
         if "Y" in channels:
             return np.array(channels["Y"].pixels, dtype=np.float32)
+        if "RGB" in channels:   # OpenEXR 3's Python API groups R, G, B into one channel
+            return np.array(channels["RGB"].pixels, dtype=np.float32)
         if all(c in channels for c in "RGB"):
             return np.stack([np.array(channels[c].pixels, dtype=np.float32) for c in "RGB"], -1)
         raise ValueError(f"{path}: expected a Y or R, G, B channels, found {list(channels)}")

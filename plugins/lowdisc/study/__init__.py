@@ -45,6 +45,30 @@ def build_jobs(config: StudyConfig, out_dir: Path) -> list[Job]:
                 jobs.append(Job(jid, "pointsets", "mono", f"discrepancy {label} {n}",
                                 _bind(patterns.pointset_job, sp, n,
                                       pixels=config.discrepancy_pixels)))
+    if "lights" in config.parts:
+        from . import lights
+        for scene in config.light_scenes:
+            colour = lights.LIGHT_SCENES[scene][0]
+            for n in config.light_spp:
+                for label in config.light_samplers:
+                    for strategy in lights.STRATEGIES:
+                        jid = job_id(kind="light", scene=scene, sampler=label, spp=n,
+                                     strategy=strategy, size=config.light_size,
+                                     seeds=list(config.seeds), repeats=config.repeats)
+                        jobs.append(Job(jid, "lights", colour,
+                                        f"{scene} {strategy} {label} {n} spp",
+                                        _bind(lights.render_job, scene, spec(label), n, strategy,
+                                              seeds=config.seeds, repeats=config.repeats,
+                                              size=config.light_size, out_dir=out_dir)))
+        jobs.append(Job(job_id(kind="sphere_points", counts=[256, 1024]), "lights", "rgb",
+                        "spherical-triangle point figures",
+                        _bind(lights.figures_job, out_dir=out_dir)))
+        for label in dict.fromkeys(config.light_samplers + ("sobol-none", "independent")):
+            jid = job_id(kind="generation", sampler=label, lanes=config.generation_lanes)
+            jobs.append(Job(jid, "lights", "rgb", f"generation + Arvo map {label}",
+                            _bind(lights.generation_timing_job, spec(label),
+                                  lanes=config.generation_lanes, spp=256,
+                                  repeats=max(3, config.repeats))))
     return jobs
 
 

@@ -10,7 +10,6 @@ render at 256 spp.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -31,16 +30,6 @@ def exact_reference(pattern: str, size: int) -> np.ndarray:
     raise ValueError(f"unknown pattern {pattern!r}; choose zoneplate or diagonal_grid")
 
 
-def _render(scene, seed):
-    import drjit as dr
-    import mitsuba as mi
-    start = time.perf_counter()
-    image = mi.render(scene, seed=seed)
-    dr.eval(image)
-    dr.sync_thread()
-    return image, time.perf_counter() - start
-
-
 def load_pattern_scene(pattern: str, spec: SamplerSpec, spp: int, size: int):
     from ..mitsuba.scenes import load_scene
     return load_scene(pattern, sampler=spec.type, spp=spp, sampler_props=spec.props_dict,
@@ -53,8 +42,9 @@ def paper_reference(pattern: str, size: int, out_dir: Path) -> np.ndarray:
     if path.is_file():
         return images.read_exr(path).astype(np.float64)
     from .specs import spec
+    from .rendering import timed_render
     scene = load_pattern_scene(pattern, spec("stratified"), PAPER_REFERENCE_SPP, size)
-    image, _ = _render(scene, PAPER_REFERENCE_SEED)
+    image, _ = timed_render(scene, PAPER_REFERENCE_SEED)
     images.write_exr(path, image)
     return images.read_exr(path).astype(np.float64)
 
@@ -62,43 +52,19 @@ def paper_reference(pattern: str, size: int, out_dir: Path) -> np.ndarray:
 def render_job(pattern: str, spec: SamplerSpec, spp: int, *, seeds, repeats: int, size: int,
                variant: str, out_dir: Path, save_images: bool = True) -> list[dict]:
     """Render and score one (pattern, sampler, spp); one row per seed."""
-    import mitsuba as mi
+    from .rendering import render_and_score
     out_dir = Path(out_dir)
-    exact = exact_reference(pattern, size)
-    paper_ref = paper_reference(pattern, size, out_dir)
-    scene = load_pattern_scene(pattern, spec, spp, size)
-    rendered = scene.sensors()[0].sampler().sample_count()
-
-    _, warm_s = _render(scene, 10_000 + seeds[0])
-    timings, rows = [], []
-    for seed in seeds:
-        image, elapsed = _render(scene, int(seed))
-        timings.append(elapsed)
-        a = images.as_array(image).astype(np.float64)
-        name = f"{pattern}-{size}-{spec.label}-{spp}spp-seed{seed}"
-        rel = None
-        if save_images:
-            rel = f"images/{name}.exr"
-            images.write_exr(out_dir / rel, a)
-        rows.append({
-            "part": "patterns", "pattern": pattern, "sampler": spec.label, "type": spec.type,
-            "scramble": spec.scramble, "group": spec.group, "paper_name": spec.paper_name,
-            "spp": int(spp), "spp_rendered": int(rendered), "seed": int(seed),
-            "variant": variant, "width": size, "height": size, "time_s": elapsed,
-            "rmse_exact": image_error.rmse(a, exact),
-            "rmse_paper_reference": image_error.rmse(a, paper_ref),
-            "nan_pixels": int(np.count_nonzero(~np.isfinite(a))), "image": rel,
-        })
-    for r in range(max(0, repeats - len(seeds))):
-        timings.append(_render(scene, 20_000 + r)[1])
-    median = float(np.median(timings))
+    references = {"rmse_exact": exact_reference(pattern, size),
+                  "rmse_paper_reference": paper_reference(pattern, size, out_dir)}
+    rows = render_and_score(
+        lambda: load_pattern_scene(pattern, spec, spp, size), references, seeds=seeds,
+        repeats=repeats, out_dir=out_dir if save_images else None,
+        name=f"{pattern}-{size}-{spec.label}-{spp}spp")
     for row in rows:
-        row["time_median_s"] = median
-        row["time_repeats"] = len(timings)
-        row["warmup_s"] = warm_s
-        row["compile_s"] = max(0.0, warm_s - median)
-    del scene
-    mi.Log(mi.LogLevel.Debug, f"rendered {pattern} {spec.label} {spp}")
+        row.update({"part": "patterns", "pattern": pattern, "sampler": spec.label,
+                    "type": spec.type, "scramble": spec.scramble, "group": spec.group,
+                    "paper_name": spec.paper_name, "spp": int(spp), "variant": variant,
+                    "width": size, "height": size})
     return rows
 
 

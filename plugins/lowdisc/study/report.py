@@ -318,6 +318,118 @@ def _image_grid(doc, config, rows, out_dir):
              "under images/.")
 
 
+# -- the 3D part ----------------------------------------------------------------------
+
+def _lights(doc, config, rows, out_dir):
+    findings = []
+    lr = [r for r in rows if r["part"] == "lights"]
+    gen = [r for r in rows if r["part"] == "generation"]
+    sph = [r for r in rows if r["part"] == "sphere_points"]
+    if not (lr or gen or sph):
+        return findings
+    doc.heading("3D sampling: spherical-triangle and -rectangle light sampling")
+    if lr:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        doc.para(f"Direct illumination (`lowdisc_direct`, MIS with BSDF sampling) at "
+                 f"{config.light_size}x{config.light_size}, each light sampled by area "
+                 "(Mitsuba's own) or by solid angle (Arvo for triangles, Urena et al. for "
+                 "rectangles), driven by the scene's sampler. RMSE against the reference "
+                 "named per scene, relative to the reference's RMS pixel value; time is "
+                 "the median render time.")
+        summary = {}
+        for (scene, strat, s, n), rs in _group(lr, "scene", "light_sampling", "sampler",
+                                               "spp").items():
+            summary[(scene, strat, s, n)] = {
+                "rmse": float(np.mean([r["rmse"] for r in rs])) / rs[0]["reference_rms"],
+                "time": rs[0]["time_median_s"], "nan": sum(r["nan_pixels"] for r in rs),
+                "reference": rs[0]["reference"]}
+        scenes = [s for s in config.light_scenes if any(k[0] == s for k in summary)]
+        spps = sorted({k[3] for k in summary})
+        fig, axes = plt.subplots(1, len(scenes), figsize=(5.2 * len(scenes), 4.4), squeeze=False)
+        for ax, scene in zip(axes[0], scenes):
+            labels = [s for s in config.light_samplers if any(k[0] == scene and k[2] == s
+                                                             for k in summary)]
+            table = []
+            for s in labels:
+                for strat in ("area", "solid_angle"):
+                    cells = [s, strat]
+                    pts = []
+                    for n in spps:
+                        v = summary.get((scene, strat, s, n))
+                        cells.append("-" if v is None else f"{v['rmse']:.3g} ({v['time']:.3f} s)")
+                        if v:
+                            pts.append((v["time"], v["rmse"]))
+                    table.append(cells)
+                    if len(pts) >= 2:
+                        pts = np.array(sorted(pts))
+                        ax.loglog(pts[:, 0], pts[:, 1], "o-" if strat == "solid_angle" else "x--",
+                                  ms=3, label=f"{s} {strat}")
+            ref_kind = next(v["reference"] for k, v in summary.items() if k[0] == scene)
+            nans = sum(v["nan"] for k, v in summary.items() if k[0] == scene)
+            doc.table(["sampler", "light sampling"] + [f"{n} spp" for n in spps], table,
+                      f"{scene}: relative RMSE (median time); reference: {ref_kind}; "
+                      f"NaN pixels over all renders: {nans}.")
+            ax.set_title(scene, fontsize=9)
+            ax.set_xlabel("render time (s)")
+            ax.set_ylabel("relative RMSE")
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=6)
+            n = max(spps)
+            for s in labels:
+                a = summary.get((scene, "area", s, n))
+                b = summary.get((scene, "solid_angle", s, n))
+                if a and b and s == labels[0]:
+                    findings.append(
+                        f"**{scene}, {n} spp, `{s}`:** solid-angle sampling gives "
+                        f"{a['rmse'] / b['rmse']:.2f}x lower error than area sampling "
+                        f"at {b['time'] / a['time']:.2f}x the time.")
+        fig.tight_layout()
+        path = Path(out_dir) / "plots" / "lights_error_vs_time.png"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        doc.figure("plots/lights_error_vs_time.png",
+                   "Relative RMSE against time per light scene; solid lines solid-angle "
+                   "sampling, dashed area sampling.")
+    if gen:
+        base = next((r["time_median_s"] for r in gen if r["sampler"] == "independent"), None)
+        table = []
+        for r in sorted(gen, key=lambda r: r["time_median_s"]):
+            ratio = r["time_median_s"] / base if base else float("nan")
+            table.append([r["sampler"], r["spp_rendered"], f"{r['time_median_s'] * 1e3:.2f}",
+                          f"{ratio:.2f}"])
+        lanes = gen[0]["lanes"]
+        doc.table(["sampler", "samples per pixel", "ms", "x independent"], table,
+                  f"Sample generation plus Arvo's map for {lanes} samples in one kernel "
+                  f"(`{gen[0]['variant']}`), median of {gen[0]['time_repeats']}.")
+        sob = next((r for r in gen if r["sampler"] == "sobol-none"), None)
+        if sob and base:
+            faster = (base / sob["time_median_s"] - 1) * 100
+            findings.append(
+                f"**The paper's \"Sobol about 47% faster than rand()\" (section 5.1):** "
+                f"generating {lanes} samples and mapping them takes unrandomised Sobol "
+                f"{sob['time_median_s'] * 1e3:.2f} ms against {base * 1e3:.2f} ms for "
+                f"Mitsuba's independent sampler, {'%.0f%% faster' % faster if faster > 0 else '%.0f%% slower' % -faster}. "
+                "In a JIT renderer both are a few integer operations fused into the "
+                "kernel; the 1997 gap came from calling rand() per number.")
+    if sph:
+        doc.heading("The paper's Figs. 7-11: directions on one spherical triangle", 3)
+        for name in dict.fromkeys(r["sampler"] for r in sph):
+            rs = [r for r in sph if r["sampler"] == name]
+            cap = ", ".join(f"N={r['n']}: D* of the inverse-mapped points "
+                            f"{r['star_discrepancy_u']:.4f}, coincident directions "
+                            f"{r['coincident_pairs']}" for r in rs)
+            doc.figure(rs[0]["figure"], f"{name}: {cap}")
+        coincide = sum(r["coincident_pairs"] for r in sph if r["sampler"] != "random")
+        findings.append(f"**No two samples coincide (section 5.1):** over every "
+                        f"low-discrepancy sequence at N = 256 and 1024, {coincide} coincident "
+                        "directions (Arvo's map is a bijection, so distinct points stay "
+                        "distinct).")
+    return findings
+
+
 # -- the report -----------------------------------------------------------------------
 
 SECTIONS = []   # other parts register (doc, config, rows, out_dir) writers here
@@ -339,6 +451,8 @@ def write_report(config, rows, out_dir) -> Path:
         _image_grid(doc, config, rows, out_dir)
     if "curves" in config.parts:
         _curves(doc, config, rows, out_dir)
+    if "lights" in config.parts:
+        findings += _lights(doc, config, rows, out_dir)
     for section in SECTIONS:
         findings += section(doc, config, rows, out_dir) or []
     if findings:

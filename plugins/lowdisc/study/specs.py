@@ -81,6 +81,12 @@ class StudyConfig:
     curve_samplers: tuple = ("sobol", "gfsr", "lattice", "hammersley", "halton",
                              "independent", "stratified", "multijitter", "ldsampler")
     discrepancy_pixels: int = 16
+    light_scenes: tuple = ("plane_large_triangle", "plane_tiny_triangle", "cornell_triangle",
+                           "cornell_box")
+    light_size: int = 64
+    light_spp: tuple = (16, 64)
+    light_samplers: tuple = ("sobol", "halton", "independent", "stratified")
+    generation_lanes: int = 1 << 20
     parts: tuple = ("patterns", "curves", "lights", "adaptive", "tables")
     extra: dict = field(default_factory=dict)
 
@@ -91,4 +97,9 @@ class StudyConfig:
     @classmethod
     def full(cls) -> "StudyConfig":
         return cls("full", size=512, spp=(16, 64, 256), seeds=(0, 1, 2, 3, 4), repeats=5,
-                   curve_spp=(4, 8, 16, 32, 64, 128, 256, 512, 1024), discrepancy_pixels=64)
+                   curve_spp=(4, 8, 16, 32, 64, 128, 256, 512, 1024), discrepancy_pixels=64,
+                   light_size=256, light_spp=(4, 16, 64, 256, 1024),
+                   light_samplers=("sobol", "gfsr", "lattice", "hammersley", "halton",
+                                   "sobol-none", "independent", "stratified", "multijitter",
+                                   "ldsampler"),
+                   generation_lanes=1 << 24)

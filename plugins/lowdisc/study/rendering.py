@@ -1,0 +1,59 @@
+"""Rendering one study configuration: warm-up, timed renders over seeds, scores, images.
+
+Shared by every rendering part of the study. A configuration is rendered once to warm up
+(this traces the Python plugins and compiles the kernel, or loads it from Dr.Jit's
+cache), then once per seed, timed, and again with throw-away seeds until ``repeats``
+timings exist; the time reported is their median. Each seed's image is written as EXR
+and scored (RMSE) against every reference given.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import images
+from ..metrics import image_error
+
+
+def timed_render(scene, seed: int):
+    """(image, seconds) of one ``mi.render``, timed to the end of the kernel."""
+    import drjit as dr
+    import mitsuba as mi
+    start = time.perf_counter()
+    image = mi.render(scene, seed=int(seed))
+    dr.eval(image)
+    dr.sync_thread()
+    return image, time.perf_counter() - start
+
+
+def render_and_score(load, references: dict, *, seeds, repeats: int, out_dir: Path | None,
+                     name: str) -> list[dict]:
+    """Rows (one per seed) with time_s, time_median_s, warmup_s, compile_s, spp_rendered,
+    seed, nan_pixels, image (relative EXR path) and one RMSE per reference name."""
+    scene = load()
+    rendered = scene.sensors()[0].sampler().sample_count()
+    _, warm = timed_render(scene, 10_000 + int(seeds[0]))
+    timings, rows = [], []
+    for seed in seeds:
+        image, elapsed = timed_render(scene, int(seed))
+        timings.append(elapsed)
+        a = images.as_array(image).astype(np.float64)
+        rel = None
+        if out_dir is not None:
+            rel = f"images/{name}-seed{seed}.exr"
+            images.write_exr(Path(out_dir) / rel, a)
+        row = {"spp_rendered": int(rendered), "seed": int(seed), "time_s": elapsed,
+               "nan_pixels": int(np.count_nonzero(~np.isfinite(a))), "image": rel}
+        for key, ref in references.items():
+            row[key] = image_error.rmse(np.nan_to_num(a, nan=0.0, posinf=0.0, neginf=0.0), ref)
+        rows.append(row)
+    for r in range(max(0, repeats - len(seeds))):
+        timings.append(timed_render(scene, 20_000 + r)[1])
+    median = float(np.median(timings))
+    for row in rows:
+        row.update({"time_median_s": median, "time_repeats": len(timings), "warmup_s": warm,
+                    "compile_s": max(0.0, warm - median)})
+    return rows
