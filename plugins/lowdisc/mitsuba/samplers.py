@@ -87,12 +87,25 @@ def _read_properties(name: str, props) -> dict:
     for key, parse in _FAMILY_PROPERTIES.get(name, {}).items():
         if key in props:
             params[key] = parse(props.get(key))
+    table = get("table", name == "gfsr")
+    if not isinstance(table, bool):
+        raise ValueError(f"{name} sampler: table must be a boolean, got {table!r}")
+    if name == "gfsr" and not table:
+        raise ValueError("gfsr sampler: table must be true: a GFSR word depends on the "
+                         "words before it, so kernels read the sequence from a table "
+                         "(random access by jump-ahead exists on the host only)")
+    table_max_mb = get("table_max_mb", 256.0)
+    if not table_max_mb > 0:
+        raise ValueError(f"{name} sampler: table_max_mb must be positive, got {table_max_mb!r}")
     capacity = get("max_sample_count", 0)
     if int(capacity) != capacity or capacity < 0:
         raise ValueError(f"{name} sampler: max_sample_count must be a non-negative integer "
                          f"(0: the sample count), got {capacity!r}")
+    if table and name != "gfsr":
+        family.base_table_length(int(count), scramble, None, 1, **params)  # validates
     return {"sample_count": int(count), "scramble": scramble, "base_seed": int(seed),
-            "params": params, "capacity": int(capacity)}
+            "params": params, "capacity": int(capacity), "table": bool(table),
+            "table_max_mb": float(table_max_mb)}
 
 
 def make_sampler_class(name: str):
@@ -234,6 +247,47 @@ def make_sampler_class(name: str):
             self._index = self._index + 1
             self._dim = 0
 
+        # -- look-up tables (the paper's section 5.2) -------------------------------
+        def _base(self):
+            """None, or a function reading the family's base words from a table."""
+            if name == "gfsr":
+                # gfsr's pixel_words always reads its own table; bound it all the same
+                self._check_table_bytes(self.table_bytes())
+                return None
+            if not self.config["table"]:
+                return None
+            n, cap = self.set_size(), self.capacity()
+            key = (n, cap, self._pixels if self.scramble == "none" else 1)
+            cached = _TABLES.get((name, self.scramble, key, tuple(self.config["params"].items())))
+            if cached is None:
+                length = family.base_table_length(n, self.scramble, cap, key[2],
+                                                  **self.config["params"])
+                self._check_table_bytes(8 * length)
+                import numpy as np
+                w0, w1 = family.base_words(np.arange(length, dtype=np.uint32), n,
+                                           **self.config["params"])
+                cached = (np.ascontiguousarray(w0, dtype=np.uint32),
+                          np.ascontiguousarray(w1, dtype=np.uint32), {})
+                _TABLES[(name, self.scramble, key, tuple(self.config["params"].items()))] = cached
+            t0, t1, device = cached
+            self._table_bytes = t0.nbytes + t1.nbytes
+            return lambda i: (arrays.gather(t0, i, device), arrays.gather(t1, i, device))
+
+        def _check_table_bytes(self, nbytes: int) -> None:
+            limit = self.config["table_max_mb"] * 2 ** 20
+            if nbytes > limit:
+                raise ValueError(
+                    f"{name} sampler: its look-up table would take {nbytes / 2**20:.1f} MiB, "
+                    f"more than table_max_mb = {self.config['table_max_mb']:g}; raise "
+                    "table_max_mb, or set table to false to generate on the fly")
+
+        def table_bytes(self) -> int:
+            """Bytes of the look-up table the last samples were read from (0: none)."""
+            if name == "gfsr":
+                return 4 * family.kernel_table_words(self.set_size(), self.scramble,
+                                                     self.capacity(), self._pixels)
+            return getattr(self, "_table_bytes", 0)
+
         def _pair(self):
             if self._pixel_key is None:
                 raise RuntimeError(f"{name} sampler: seed() must be called before sampling")
@@ -242,7 +296,8 @@ def make_sampler_class(name: str):
             words = family.pixel_words(self._index, pair if jit else int(pair),
                                        self.set_size(), self.scramble, self._pixel_key,
                                        capacity=self.capacity(), pixel=self._pixel,
-                                       pixels=self._pixels, **self.config["params"])
+                                       pixels=self._pixels, base=self._base(),
+                                       **self.config["params"])
             return words
 
         def next_1d(self, active=True):
@@ -290,6 +345,8 @@ def make_sampler_class(name: str):
 
 
 _REGISTERED: dict[str, dict[str, type]] = {}
+# Host look-up tables (and their device copies) shared by every sampler of a configuration.
+_TABLES: dict = {}
 
 
 def sampler_class(name: str):

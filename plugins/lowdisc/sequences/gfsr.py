@@ -485,8 +485,16 @@ index_bits = hashing.index_bits
 MAX_STREAM_WORDS = 1 << 28  # the unrandomised global stream's table: at most 1 GiB
 
 
+def kernel_table_words(n: int, scramble: str, capacity: int | None = None,
+                       pixels: int = 1) -> int:
+    """Words of the table a kernel reads for these pixel parameters."""
+    bits = index_bits(n if capacity is None else capacity)
+    return (2 * int(pixels) << bits) if scramble == "none" else (2 << bits)
+
+
 def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
-                pixel=0, pixels: int = 1, trinomial=DEFAULT_TRINOMIAL, delay=None):
+                pixel=0, pixels: int = 1, trinomial=DEFAULT_TRINOMIAL, delay=None,
+                base=None):
     """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
 
     Point i of the pixel sequence is (u_{2i}, u_{2i+1}), read from a table of the first
@@ -506,6 +514,8 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     """
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+    if base is not None:
+        raise ValueError("gfsr reads its words from its own table; base must be None")
     cap = n if capacity is None else capacity
     if isinstance(cap, bool) or int(cap) != cap or not n <= cap <= MAX_CAPACITY:
         raise ValueError(f"capacity must be an integer in n..{MAX_CAPACITY} (n = {n}), got {capacity!r}")

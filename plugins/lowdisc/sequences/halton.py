@@ -95,8 +95,26 @@ def _capacity(n: int, capacity) -> int:
     return int(capacity)
 
 
+def base_words(i, n: int = 1, **params):
+    """Words of point i of the 2D Halton sequence (Phi_2(i), Phi_3(i)), unscrambled, with
+    every digit of a 32-bit index."""
+    return (radical_inverse.radical_inverse_words(i, 2, digits=radical_inverse.WORD_BITS),
+            radical_inverse.radical_inverse_words(i, 3, digits=radical_inverse.digit_count(3)))
+
+
+def base_table_length(n: int, scramble: str, capacity: int | None = None, pixels: int = 1,
+                      **params) -> int:
+    """Points a look-up table of ``base_words`` needs (scramble "none" only: Halton's
+    scrambles permute digits, which a table of finished words cannot do)."""
+    if scramble != "none":
+        raise ValueError("a halton look-up table supports scramble 'none' only: its "
+                         "scrambles permute the digits of each index (use table=false)")
+    cap = _capacity(n, capacity)
+    return int(pixels) * cap + (1 << index_bits(cap))
+
+
 def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
-                pixel=0, **params):
+                pixel=0, base=None, **params):
     """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
 
     Every pair is the 2D Halton sequence in bases (2, 3), the best-stratified pair of the
@@ -153,8 +171,12 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
             # a global index can be any word: every digit of a 32-bit index
             i = i + hashing.word(pixel, like=j) * (cap & arrays.U32_MASK)
             digits2, digits3 = radical_inverse.WORD_BITS, radical_inverse.digit_count(3)
+        if base is not None:
+            return base(i)
         return (radical_inverse.radical_inverse_words(i, 2, digits=digits2),
                 radical_inverse.radical_inverse_words(i, 3, digits=digits3))
+    if base is not None:
+        raise ValueError("a halton look-up table supports scramble 'none' only")
     return (radical_inverse.scrambled_radical_inverse_words(i, 2, scramble, pk ^ 0x2, digits2),
             radical_inverse.scrambled_radical_inverse_words(i, 3, scramble, pk ^ 0x3, digits3))
 

@@ -126,8 +126,20 @@ def _check_capacity(n: int, capacity) -> None:
                          f"the set changes with its size and cannot extend (got {capacity!r})")
 
 
+def base_words(i, n: int, **params):
+    """Words of point i of the n-point 2D Hammersley set (i/n, Phi_2(i)), unscrambled."""
+    return fraction_words(i, n), radical_inverse.radical_inverse_words(
+        i, 2, digits=radical_inverse.digit_count(2, n - 1))
+
+
+def base_table_length(n: int, scramble: str, capacity: int | None = None, pixels: int = 1,
+                      **params) -> int:
+    """Points a look-up table of ``base_words`` needs: the whole set."""
+    return int(n)
+
+
 def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
-                pixel=0, **params):
+                pixel=0, base=None, **params):
     """Words of dimension pair ``pair`` of sample ``j`` (< n) of the pixel keyed ``key``.
 
     Pair 0, the position in the pixel, is point j of the n-point 2D set (j/n, Phi_2(j)),
@@ -143,7 +155,9 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     With ``scramble == "none"`` pair 0 is the plain set in its natural order and later
     pairs read it through fixed permutations keyed by the pair alone, identical in every
     pixel, so ``pixel`` is unused (the paper gave every pixel the same point set).
-    ``capacity`` must be None or n: a Hammersley set cannot extend.
+    ``capacity`` must be None or n: a Hammersley set cannot extend. ``base`` (optional)
+    replaces the computation of the unscrambled point words by a function of the index
+    (e.g. a look-up table of ``base_words``); same result.
     """
     _check_scramble(scramble)
     n = check_count(n)
@@ -162,10 +176,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
         i = hashing.permute_index(j, n, pk)
         if not isinstance(pair, (int, np.integer)):
             i = arrays.select(pair == 0, j, i)
+    w0, w1 = base(i) if base is not None else base_words(i, n)
     if scramble == "none":
-        return fraction_words(i, n), radical_inverse.radical_inverse_words(
-            i, 2, digits=radical_inverse.digit_count(2, n - 1))
-    x = _scramble_fraction(fraction_words(i, n), scramble, pk ^ 0x2)
-    y = _scramble_fraction(radical_inverse.radical_inverse_words(
-        i, 2, digits=radical_inverse.digit_count(2, n - 1)), scramble, pk ^ 0x3)
-    return x, y
+        return w0, w1
+    return _scramble_fraction(w0, scramble, pk ^ 0x2), _scramble_fraction(w1, scramble, pk ^ 0x3)

@@ -305,8 +305,20 @@ def check_count(n: int, generator=None, criterion: str = "mindist", **params) ->
     return int(n)
 
 
+def base_words(i, n: int, generator=None, criterion: str = "mindist", **params):
+    """Words of lattice point i of the n-point lattice (unrotated)."""
+    g = resolve_generator(n, generator, criterion)
+    return coordinate_words(i, 1, n), coordinate_words(i, g, n)
+
+
+def base_table_length(n: int, scramble: str, capacity: int | None = None, pixels: int = 1,
+                      **params) -> int:
+    """Points a look-up table of ``base_words`` needs: the whole lattice."""
+    return int(n)
+
+
 def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
-                generator=None, criterion: str = "mindist", **params):
+                generator=None, criterion: str = "mindist", base=None, **params):
     """Words of dimension pair ``pair`` of sample ``j`` (< N) of the pixel keyed ``key``.
 
     Pair 0 is lattice point j. Later pairs are padding: lattice point pi(j), with pi the
@@ -316,6 +328,8 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     ``"none"`` pair 0 is the plain lattice and later pairs use fixed, pixel-independent
     permutations.
     ``capacity`` is accepted for the contract; a lattice is a point set, so j < N always.
+    ``base`` (optional) replaces the computation of the unrotated point words by a
+    function of the index (e.g. a look-up table of ``base_words``); same result.
     """
     _check_scramble(scramble)
     n = _check_n(n)
@@ -342,8 +356,11 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
             seed = np.broadcast_to(seed, j.shape)
         shuffled = shuffle_index(j, n, seed)
         index = shuffled if fixed_pair else arrays.select(pair == 0, j, shuffled)
-    w0 = coordinate_words(index, 1, n)
-    w1 = coordinate_words(index, g, n)
+    if base is not None:
+        w0, w1 = base(index)
+    else:
+        w0 = coordinate_words(index, 1, n)
+        w1 = coordinate_words(index, g, n)
     if scramble == "shift":
         w0 = w0 + hashing.hash_combine(pk, hashing.word(0, like))
         w1 = w1 + hashing.hash_combine(pk, hashing.word(1, like))

@@ -188,8 +188,20 @@ def _randomise(w, scramble: str, key):
     return hashing.digital_shift(w, key)
 
 
+def base_words(i, n: int = 1, **params):
+    """Unscrambled words of point i of the 2D (0, 2)-sequence (Sobol dimensions 0, 1)."""
+    return words(i, 0), words(i, 1)
+
+
+def base_table_length(n: int, scramble: str, capacity: int | None = None, pixels: int = 1,
+                      **params) -> int:
+    """Points a look-up table of ``base_words`` needs for ``pixel_words`` to read from it."""
+    span = 1 << index_bits(n if capacity is None else max(n, capacity))
+    return span * pixels if scramble == "none" else span
+
+
 def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
-                pixel=0, **params):
+                pixel=0, base=None, **params):
     """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
 
     Every pair reads the 2D (0, 2)-sequence formed by Sobol dimensions 0 and 1, through a
@@ -207,6 +219,10 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     pixels differ. Later pairs use fixed, pixel-independent shuffles within the block so
     that they are not copies of the first. Indices wrap modulo 2^32 (images beyond 2^32
     samples repeat blocks).
+
+    ``base`` (optional) replaces the computation of the unscrambled point words by a
+    function of the index, e.g. a look-up table of ``base_words`` (``lowdisc.mitsuba``'s
+    ``table`` option); the result is identical.
     """
     bits = index_bits(n if capacity is None else max(n, capacity))
     if scramble not in SCRAMBLES:
@@ -216,11 +232,11 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
         i = hashing.shuffle_low_bits(j, pk, bits)
         if not (isinstance(pair, int) and pair != 0):
             i = j if isinstance(pair, int) else arrays.select(pair == 0, j, i)
-        block = pixel << bits
-        return words(block | i, 0), words(block | i, 1)
+        g = (pixel << bits) | i
+        return base(g) if base is not None else (words(g, 0), words(g, 1))
     pk = hashing.hash_combine(key, pair)
     i = hashing.shuffle_low_bits(j, pk ^ 0x1, bits)
-    return (_randomise(words(i, 0, bits), scramble, pk ^ 0x2),
-            _randomise(words(i, 1, bits), scramble, pk ^ 0x3))
+    w0, w1 = base(i) if base is not None else (words(i, 0, bits), words(i, 1, bits))
+    return _randomise(w0, scramble, pk ^ 0x2), _randomise(w1, scramble, pk ^ 0x3)
 
 
