@@ -72,16 +72,20 @@ class ProgressiveResult:
 
 
 def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
-                       target: float | None = None, replicates: int = 4, seed: int = 0,
-                       floor: float = 1e-2, sensor: int = 0) -> ProgressiveResult:
-    """Render in rounds; adaptively when ``target`` (a relative standard error) is given.
+                       target: float | None = None, error: str = "relative",
+                       replicates: int = 4, seed: int = 0, floor: float = 1e-2,
+                       sensor: int = 0) -> ProgressiveResult:
+    """Render in rounds; adaptively when ``target`` (a standard error) is given.
 
     Counts are per pixel over all replicates: ``start_spp`` in the first round, doubling
     per round while a pixel is active, never above ``max_spp``. Both must be multiples of
     ``replicates`` with power-of-two quotients. Without ``target`` every pixel reaches
-    ``max_spp`` (uniform progressive rendering). The relative error of pixel value v is
-    se / max(|v|, floor).
+    ``max_spp`` (uniform progressive rendering). With ``error="relative"`` a pixel of
+    value v stops when se / max(|v|, floor) <= target; with ``error="absolute"`` when
+    se <= target (the better choice when the goal is a low RMSE over the image).
     """
+    if error not in ("relative", "absolute"):
+        raise ValueError(f"error must be 'relative' or 'absolute', got {error!r}")
     import drjit as dr
     import mitsuba as mi
     if replicates < 2:
@@ -109,7 +113,11 @@ def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
     channels = 1 if mi.is_monochromatic else 3
     pixels = width * height
     sampler = _lowdisc_sampler(scene, sensor)
-    saved = sampler.config["capacity"]
+    saved = (sampler.config["capacity"], sampler.sample_count(), sampler.sample_offset)
+    # The loop lays out its own lanes (seed_lanes); fix the sequence length up front so
+    # that every round continues the same randomised sequences.
+    sampler.sample_offset = 0
+    sampler.set_sample_count(max_spp // replicates)
     sampler.set_max_sample_count(max_spp // replicates)
 
     sums = np.zeros((replicates, pixels, channels))
@@ -136,10 +144,12 @@ def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
             key_seed = dr.opaque(mi.UInt32, seed) + slot_rep * 0x9E3779B1
             sampler.seed_lanes(key_seed, slot_pixel, index, pixels)
             values = _trace(scene, sensor_obj, integrator, sampler, slot_pixel, width, height)
-            acc = dr.zeros(mi.Float, active.size * replicates * channels)
-            for c in range(channels):
-                dr.scatter_reduce(dr.ReduceOp.Add, acc, values[c], slot * channels + c)
-            part = np.array(acc, dtype=np.float64).reshape(active.size, replicates, channels)
+            # Lanes are laid out slot by slot, ``add`` consecutive lanes each: a block sum
+            # gives the per-slot sums (a scatter would bake this round's size into the
+            # kernel and recompile every round).
+            part = np.stack([np.array(dr.block_sum(values[c], add), dtype=np.float64)
+                             for c in range(channels)], axis=-1)
+            part = part.reshape(active.size, replicates, channels)
             sums[:, active, :] += part.transpose(1, 0, 2)
             counts[active] += add
             dr.sync_thread()
@@ -148,11 +158,14 @@ def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
             done = counts[active] >= max_spp // replicates
             if target is not None:
                 se, mean = _replicate_error(sums[:, active, :], counts[active])
-                rel = se / np.maximum(np.abs(mean.mean(axis=1)), floor)
-                done |= rel <= target
+                if error == "relative":
+                    se = se / np.maximum(np.abs(mean.mean(axis=1)), floor)
+                done |= se <= target
             active = active[~done]
     finally:
-        sampler.config["capacity"] = saved
+        sampler.config["capacity"] = saved[0]
+        sampler.set_sample_count(saved[1])
+        sampler.sample_offset = saved[2]
     total_time = time.perf_counter() - start
     se, mean = _replicate_error(sums, counts)
     shape = (height, width) if channels == 1 else (height, width, channels)

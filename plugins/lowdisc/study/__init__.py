@@ -69,6 +69,36 @@ def build_jobs(config: StudyConfig, out_dir: Path) -> list[Job]:
                             _bind(lights.generation_timing_job, spec(label),
                                   lanes=config.generation_lanes, spp=256,
                                   repeats=max(3, config.repeats))))
+    if "adaptive" in config.parts:
+        from . import progressive
+        jobs.append(Job(job_id(kind="fig12", samplers=list(config.fig12_samplers)), "adaptive",
+                        "rgb", "Fig. 12 progressive strata",
+                        _bind(progressive.fig12_job, config.fig12_samplers, out_dir=out_dir)))
+        for scene in config.adaptive_scenes:
+            colour = "mono"
+            for label in config.adaptive_samplers:
+                jid = job_id(kind="adaptive", scene=scene, sampler=label,
+                             size=config.adaptive_size, uniform=list(config.adaptive_uniform_spp),
+                             targets=list(config.adaptive_targets),
+                             max_spp=config.adaptive_max_spp, seeds=list(config.seeds))
+                jobs.append(Job(jid, "adaptive", colour, f"adaptive {scene} {label}",
+                                _bind(progressive.adaptive_job, scene, spec(label),
+                                      size=config.adaptive_size,
+                                      uniform_spp=config.adaptive_uniform_spp,
+                                      targets=config.adaptive_targets,
+                                      max_spp=config.adaptive_max_spp,
+                                      replicates=config.adaptive_replicates,
+                                      seeds=config.seeds, out_dir=out_dir)))
+    if "tables" in config.parts:
+        from . import tables
+        for pattern in config.patterns:
+            for n in config.table_spp:
+                for label in config.table_samplers:
+                    jid = job_id(kind="table", scene=pattern, sampler=label, spp=n,
+                                 size=config.size, repeats=config.repeats)
+                    jobs.append(Job(jid, "tables", "mono", f"table {pattern} {label} {n} spp",
+                                    _bind(tables.table_job, pattern, spec(label), n,
+                                          size=config.size, repeats=config.repeats)))
     return jobs
 
 

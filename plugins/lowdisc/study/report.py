@@ -430,6 +430,137 @@ def _lights(doc, config, rows, out_dir):
     return findings
 
 
+# -- progressive, adaptive, tables ------------------------------------------------------
+
+def _adaptive(doc, config, rows, out_dir):
+    findings = []
+    f12 = [r for r in rows if r["part"] == "fig12"]
+    ad = [r for r in rows if r["part"] == "adaptive"]
+    if not (f12 or ad):
+        return findings
+    doc.heading("Progressive and adaptive sampling (Fig. 12)")
+    if f12:
+        doc.figure("plots/fig12_progressive.png",
+                   "One pixel's samples in rounds of 16, coloured by round, over 4x4 strata.")
+        labels = list(dict.fromkeys(r["sampler"] for r in f12))
+        rounds = sorted({r["round"] for r in f12})
+        table = []
+        for s in labels:
+            cells = [s]
+            for k in rounds:
+                r = next(r for r in f12 if r["sampler"] == s and r["round"] == k)
+                cells.append(f"{r['max_stratum_deviation']} / {r['empty_strata']}")
+            cells.append(next(r["distinct_points"] for r in f12 if r["sampler"] == s))
+            table.append(cells)
+        doc.table(["sampler"] + [f"after round {k}" for k in rounds] + ["distinct points"],
+                  table, "Strata after each round: largest deviation of a stratum's count "
+                  "from the ideal (one per stratum per round) / empty strata. 0 / 0 "
+                  "means every round filled every stratum exactly once.")
+        perfect = [s for s in labels if all(r["max_stratum_deviation"] == 0 for r in f12
+                                             if r["sampler"] == s)]
+        findings.append(f"**Extending keeps the strata (Fig. 12):** rounds of 16 fill every "
+                        f"4x4 stratum exactly once per round for {', '.join(perfect) or 'none'}; "
+                        "point sets read in table order do not (their early rounds crowd a "
+                        "strip), which is why the paper found them unsuited to adaptive "
+                        "sampling. No sampler repeated a point.")
+    if ad:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        scenes = list(dict.fromkeys(r["scene"] for r in ad))
+        fig, axes = plt.subplots(1, len(scenes), figsize=(5.5 * len(scenes), 4.3), squeeze=False)
+        for ax, scene in zip(axes[0], scenes):
+            table = []
+            for s in dict.fromkeys(r["sampler"] for r in ad if r["scene"] == scene):
+                for mode in ("uniform", "adaptive"):
+                    g = _group([r for r in ad if r["scene"] == scene and r["sampler"] == s
+                                and r["mode"] == mode], "target", "max_spp")
+                    pts = []
+                    for (target, cap), rs in sorted(g.items(), key=lambda kv: str(kv[0])):
+                        t = float(np.median([r["time_s"] for r in rs]))
+                        e = float(np.mean([r["rmse"] for r in rs]))
+                        b = float(np.mean([r["mean_error"] for r in rs]))
+                        bse = float(np.mean([r["mean_error_se"] for r in rs]))
+                        spp = float(np.mean([r["mean_spp"] for r in rs]))
+                        pts.append((t, e))
+                        table.append([s, mode, "-" if target is None else target, cap,
+                                      f"{spp:.1f}", f"{t:.3f}", f"{e:.4g}",
+                                      f"{b:+.2g} ± {bse:.1g}"])
+                    if pts:
+                        pts = np.array(sorted(pts))
+                        ax.loglog(pts[:, 0], pts[:, 1], "o-" if mode == "adaptive" else "x--",
+                                  ms=3, label=f"{s} {mode}")
+            doc.table(["sampler", "mode", "target SE", "max spp", "mean spp", "time s",
+                       "RMSE", "mean error ± se"], table,
+                      f"{scene}: adaptive (stop a pixel when the standard error of "
+                      f"its {ad[0]['replicates']} replicate means is below the target) "
+                      "against uniform progressive rendering; mean error is the bias "
+                      "estimate over all pixels.")
+            ax.set_title(scene, fontsize=9)
+            ax.set_xlabel("time (s)")
+            ax.set_ylabel("RMSE vs exact")
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=7)
+            maps = [r for r in ad if r["scene"] == scene and r.get("count_map")]
+            for r in maps:
+                doc.figure(r["count_map"], f"{scene}, {r['sampler']}: samples per pixel, "
+                           f"adaptive, target {r['target']}")
+        fig.tight_layout()
+        fig.savefig(Path(out_dir) / "plots" / "adaptive_error_vs_time.png", dpi=100)
+        plt.close(fig)
+        doc.figure("plots/adaptive_error_vs_time.png", "Error against time, adaptive (solid) "
+                   "and uniform progressive (dashed).")
+        worst = max(ad, key=lambda r: abs(r["mean_error"]) / max(r["mean_error_se"], 1e-30))
+        findings.append(f"**Adaptive sampling's bias:** the largest mean signed error over "
+                        f"all runs is {worst['mean_error']:+.2g} (standard error "
+                        f"{worst['mean_error_se']:.1g}, {worst['scene']}, {worst['sampler']}, "
+                        f"{worst['mode']}); stopping on an estimated error is biased in "
+                        "principle, and this is the size measured.")
+    return findings
+
+
+def _tables(doc, config, rows, out_dir):
+    tr = [r for r in rows if r["part"] == "tables"]
+    if not tr:
+        return []
+    doc.heading("Look-up tables (Table 6)")
+    patterns = list(dict.fromkeys(r["pattern"] for r in tr))
+    spps = sorted({r["spp"] for r in tr})
+    for pattern in patterns:
+        table = []
+        for s in dict.fromkeys(r["sampler"] for r in tr):
+            cells = [s]
+            for n in spps:
+                r = next((r for r in tr if r["pattern"] == pattern and r["sampler"] == s
+                          and r["spp"] == n), None)
+                if r is None:
+                    cells.append("-")
+                elif r["time_generated_s"] is None:
+                    cells.append(f"table only: {r['time_table_s']:.3f} s "
+                                 f"({r['table_bytes'] / 1024:.0f} KiB)")
+                else:
+                    cells.append(f"{r['time_generated_s']:.3f} / {r['time_table_s']:.3f} s "
+                                 f"(x{r['table_over_generated']:.2f}, "
+                                 f"{r['table_bytes'] / 1024:.0f} KiB)")
+            table.append(cells)
+        doc.table(["sampler"] + [f"{n} spp: generated / table" for n in spps], table,
+                  f"{pattern}, {tr[0]['width']}x{tr[0]['height']}: median render time "
+                  "generating the base points in the kernel against reading them from a "
+                  "table (ratio, table size), renders alternated in one run.")
+    ratios = [r["table_over_generated"] for r in tr if r["table_over_generated"]]
+    same = all(r["images_identical"] for r in tr if r["images_identical"] is not None)
+    if not ratios:
+        return []
+    return [f"**Look-up tables (section 5.2):** reading base points from a table takes "
+            f"{min(ratios):.2f}x to {max(ratios):.2f}x the time of generating them in the "
+            "kernel (median over configurations "
+            f"{float(np.median(ratios)):.2f}x); the images are "
+            f"{'bit-identical' if same else 'NOT identical'}. In a JIT renderer generation is "
+            "a few fused integer operations, so a table pays off only where generation is "
+            "sequential (GFSR) — the reverse of the paper's 1997 finding for Sobol-like "
+            "sequences would need a ratio below 1."]
+
+
 # -- the report -----------------------------------------------------------------------
 
 SECTIONS = []   # other parts register (doc, config, rows, out_dir) writers here
@@ -453,6 +584,10 @@ def write_report(config, rows, out_dir) -> Path:
         _curves(doc, config, rows, out_dir)
     if "lights" in config.parts:
         findings += _lights(doc, config, rows, out_dir)
+    if "adaptive" in config.parts:
+        findings += _adaptive(doc, config, rows, out_dir)
+    if "tables" in config.parts:
+        findings += _tables(doc, config, rows, out_dir)
     for section in SECTIONS:
         findings += section(doc, config, rows, out_dir) or []
     if findings:

@@ -54,7 +54,8 @@ RECOMMENDED = tuple(SamplerSpec(k, k) for k in ("sobol", "gfsr", "lattice", "ham
 MITSUBA = tuple(SamplerSpec(k, k, (), None, "mitsuba") for k in ("multijitter", "orthogonal",
                                                                   "ldsampler"))
 ALL = PAPER + RECOMMENDED + MITSUBA
-BY_LABEL = {s.label: s for s in ALL}
+EXTRA = (SamplerSpec("halton-none", "halton", (("scramble", "none"),), None, "lowdisc"),)
+BY_LABEL = {s.label: s for s in ALL + EXTRA}
 MITSUBA_BUILTINS = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
 
 
@@ -87,6 +88,17 @@ class StudyConfig:
     light_spp: tuple = (16, 64)
     light_samplers: tuple = ("sobol", "halton", "independent", "stratified")
     generation_lanes: int = 1 << 20
+    fig12_samplers: tuple = ("sobol", "sobol-none", "gfsr", "halton", "lattice", "hammersley")
+    adaptive_scenes: tuple = ("zoneplate", "plane_large_triangle")
+    adaptive_samplers: tuple = ("sobol", "halton")
+    adaptive_size: int = 64
+    adaptive_uniform_spp: tuple = (8, 32, 128)
+    adaptive_targets: tuple = (0.01, 0.004)          # absolute standard error per pixel
+    adaptive_max_spp: int = 256
+    adaptive_replicates: int = 4
+    table_samplers: tuple = ("sobol", "sobol-none", "lattice", "hammersley", "halton-none",
+                             "gfsr")
+    table_spp: tuple = (16, 64, 256)
     parts: tuple = ("patterns", "curves", "lights", "adaptive", "tables")
     extra: dict = field(default_factory=dict)
 
@@ -102,4 +114,7 @@ class StudyConfig:
                    light_samplers=("sobol", "gfsr", "lattice", "hammersley", "halton",
                                    "sobol-none", "independent", "stratified", "multijitter",
                                    "ldsampler"),
-                   generation_lanes=1 << 24)
+                   generation_lanes=1 << 24, adaptive_size=256,
+                   adaptive_samplers=("sobol", "halton", "gfsr"),
+                   adaptive_uniform_spp=(8, 16, 32, 64, 128, 256, 512),
+                   adaptive_targets=(0.02, 0.01, 0.005, 0.002, 0.001), adaptive_max_spp=1024)
