@@ -9,8 +9,11 @@ Each pixel carries ``replicates`` independently randomised copies of the sampler
 sequence; in every round each replicate of each still-active pixel doubles its count, so
 every replicate's samples stay a prefix of 2^m points (a net for Sobol). The replicate
 means give an honest estimate of the error of a randomised-QMC mean (a per-sample variance
-would overstate it, QMC being better than i.i.d.). A pixel stops when its relative
-standard error falls below ``target``, or at ``max_spp``. The loop builds camera rays and
+would overstate it, QMC being better than i.i.d.). The estimate has a price: R replicates
+of N/R samples average R independent randomised-QMC estimates, which for smooth pixels is
+markedly less accurate than one N-sample net (about R times in RMSE when the net error
+falls like N^-1.5; measured in the study). A pixel stops when its standard error (relative
+or absolute) falls below ``target``, or at ``max_spp``. The loop builds camera rays and
 calls the scene integrator's ``sample`` itself, so each sample counts only in its own
 pixel: box-filter semantics, exact for the pattern scenes. Stopping on an estimated error
 makes the estimator slightly biased; the study measures that bias against exact

@@ -56,8 +56,8 @@ def extract_light_primitives(scene) -> dict:
         raise ValueError("lowdisc_direct: the scene has no emitters")
     lit = [shape for shape in scene.shapes() if shape.is_emitter()]
     if len(lit) != len(emitters):
-        others = sorted({e.class_().name() for e in emitters}
-                        - {s.emitter().class_().name() for s in lit})
+        others = sorted({e.class_name() for e in emitters}
+                        - {s.emitter().class_name() for s in lit})
         raise ValueError(
             "lowdisc_direct: light_sampling='solid_angle' supports area emitters on "
             "triangle meshes and rectangles; this scene also has emitters without a shape "

@@ -1,0 +1,92 @@
+"""lowdisc_direct: solid-angle light sampling inside Mitsuba, against exact references and
+against Mitsuba's own direct integrator."""
+
+import numpy as np
+import pytest
+
+mi = pytest.importorskip("mitsuba")
+
+
+def load(scene, colour, **params):
+    from lowdisc import variants
+    try:
+        variants.set_variant(f"llvm_ad_{colour}")
+    except variants.VariantError as err:
+        pytest.skip(str(err))
+    from lowdisc.mitsuba.scenes import load_scene
+    return load_scene(scene, **params)
+
+
+@pytest.mark.parametrize("scene", ["plane_large_triangle", "plane_tiny_triangle"])
+@pytest.mark.parametrize("strategy", ["solid_angle", "area"])
+def test_plane_renders_converge_to_lamberts_formula(scene, strategy):
+    """Mean over 16 seeds of 64 spp renders against the exact pixel values. Per pixel the
+    error over its standard error (from the spread over seeds: Student t with 15 degrees
+    of freedom) stays below 7 (a false alarm over 256 pixels is below 0.2%); the image
+    mean error is within 4 standard errors; no NaN. The floor of 1e-6 relative covers the
+    float32 rounding of the tiny light's nearly constant image."""
+    from lowdisc.mitsuba.scenes import plane_light_reference
+    sc = load(scene, "mono", sampler="independent", spp=64, width=16, height=16,
+              light_sampling=strategy)
+    ref = plane_light_reference(sc)
+    imgs = np.array([np.array(mi.render(sc, seed=s))[..., 0] for s in range(16)],
+                    dtype=np.float64)
+    assert np.isfinite(imgs).all()
+    err = imgs.mean(axis=0) - ref
+    se = np.maximum(imgs.std(axis=0, ddof=1) / 4.0, 1e-6 * ref)
+    assert np.all(np.abs(err) < 7 * se)
+    assert abs(err.mean()) < 4 * np.sqrt(np.mean(se ** 2) / err.size) + 1e-6 * ref.mean()
+
+
+def test_solid_angle_sampling_beats_area_sampling_under_a_large_light():
+    from lowdisc.mitsuba.scenes import plane_light_reference
+    err = {}
+    for strategy in ("area", "solid_angle"):
+        sc = load("plane_large_triangle", "mono", sampler="independent", spp=64, width=24,
+                  height=24, light_sampling=strategy)
+        ref = plane_light_reference(sc)
+        err[strategy] = np.sqrt(np.mean([(np.array(mi.render(sc, seed=s))[..., 0] - ref) ** 2
+                                         for s in range(3)]))
+    assert err["solid_angle"] < 0.7 * err["area"], err
+
+
+@pytest.mark.parametrize("scene", ["cornell_triangle", "cornell_box"])
+def test_same_expected_image_as_mitsubas_direct_integrator(scene):
+    """Image means under solid-angle sampling, area sampling and Mitsuba's `direct`
+    agree within 4 combined standard errors over seeds."""
+    means = {}
+    for name, integrator in (("solid_angle", None), ("area", None), ("direct", "direct")):
+        sc = load(scene, "rgb", sampler="independent", spp=64, width=24, height=24,
+                  light_sampling="area" if name == "direct" else name)
+        if integrator:
+            integ = mi.load_dict({"type": "direct"})
+            vals = [np.mean(np.array(mi.render(sc, integrator=integ, seed=s))) for s in range(6)]
+        else:
+            vals = [np.mean(np.array(mi.render(sc, seed=s))) for s in range(6)]
+        means[name] = np.array(vals)
+    base = means["direct"]
+    for name in ("solid_angle", "area"):
+        m = means[name]
+        se = np.sqrt(base.var(ddof=1) / len(base) + m.var(ddof=1) / len(m))
+        assert abs(m.mean() - base.mean()) < 4 * se + 1e-5, (name, m.mean(), base.mean(), se)
+
+
+def test_unsupported_emitter_is_a_clear_error():
+    load("cornell_box", "rgb")
+    scene = mi.load_dict({"type": "scene", "integrator": {"type": "lowdisc_direct"},
+                          "sensor": {"type": "perspective",
+                                     "film": {"type": "hdrfilm", "width": 4, "height": 4}},
+                          "env": {"type": "constant"}, "s": {"type": "sphere"}})
+    with pytest.raises(Exception) as info:
+        mi.render(scene)
+    chain, e = [], info.value
+    while e is not None:
+        chain.append(str(e))
+        e = e.__cause__ or e.__context__
+    assert any("light_sampling='area'" in c for c in chain), chain
+
+
+def test_bad_light_sampling_value():
+    load("cornell_box", "rgb")
+    with pytest.raises(Exception, match="light_sampling must be one of"):
+        mi.load_dict({"type": "lowdisc_direct", "light_sampling": "both"})

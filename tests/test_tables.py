@@ -1,0 +1,72 @@
+"""Look-up tables (the paper's section 5.2): a sampler reading its base points from a table
+gives exactly the samples it generates on the fly, and its memory is bounded."""
+
+import numpy as np
+import pytest
+
+mi = pytest.importorskip("mitsuba")
+
+from lowdisc import sequences  # noqa: E402
+
+
+@pytest.fixture(scope="module", autouse=True)
+def rgb():
+    from lowdisc import variants
+    try:
+        variants.set_variant("llvm_ad_rgb")
+    except variants.VariantError as err:
+        pytest.skip(str(err))
+
+
+def samples(kind, table, scramble, spp=16, pixels=8, pairs=3):
+    s = mi.load_dict({"type": kind, "sample_count": spp, "scramble": scramble, "table": table})
+    s.set_samples_per_wavefront(spp)
+    s.seed(7, spp * pixels)
+    out = np.array([np.array(s.next_2d()) for _ in range(pairs)])
+    s.seed(7, spp * pixels)
+    out1 = np.array([np.array(s.next_1d()) for _ in range(pairs)])
+    return out, out1, s
+
+
+CASES = [(k, sc) for k in ("sobol", "lattice", "hammersley")
+         for sc in sequences.family(k).SCRAMBLES] + [("halton", "none")]
+
+
+@pytest.mark.parametrize("kind,scramble", CASES)
+@pytest.mark.parametrize("spp", [16, 100])
+def test_table_samples_equal_generated_ones(kind, scramble, spp):
+    a, a1, _ = samples(kind, False, scramble, spp)
+    b, b1, s = samples(kind, True, scramble, spp)
+    assert np.array_equal(a, b) and np.array_equal(a1, b1)
+    assert s.table_bytes() > 0
+
+
+def test_table_memory_is_bounded_and_reported():
+    s = mi.load_dict({"type": "sobol", "sample_count": 256, "table": True, "table_max_mb": 1e-4})
+    s.set_samples_per_wavefront(256)
+    s.seed(0, 256)
+    with pytest.raises(ValueError, match="table_max_mb"):
+        s.next_2d()
+    ok = mi.load_dict({"type": "sobol", "sample_count": 256, "table": True})
+    ok.set_samples_per_wavefront(256)
+    ok.seed(0, 256)
+    ok.next_2d()
+    assert ok.table_bytes() == 256 * 8        # two words per point, 2^8 points
+
+
+def test_unrandomised_sequence_table_covers_every_pixel():
+    """Unrandomised Sobol reads one global sequence: its table has a block per pixel."""
+    _, _, s = samples("sobol", True, "none", spp=16, pixels=8)
+    assert s.table_bytes() == 8 * 16 * 8
+
+
+def test_gfsr_always_reads_a_table():
+    with pytest.raises(Exception, match="table must be true"):
+        mi.load_dict({"type": "gfsr", "table": False})
+    _, _, s = samples("gfsr", True, "xor")
+    assert s.table_bytes() == 4 * 2 * 16
+
+
+def test_halton_table_refuses_scrambles_it_cannot_hold():
+    with pytest.raises(Exception, match="scramble 'none' only"):
+        mi.load_dict({"type": "halton", "table": True, "scramble": "owen"})
