@@ -25,8 +25,14 @@ ONE_MINUS_EPS_F64 = float(np.nextafter(1.0, 0.0))
 
 
 def is_jit(x) -> bool:
-    """True for a Dr.Jit array (any backend), False for numpy data."""
-    return type(x).__module__.startswith("drjit")
+    """True for a Dr.Jit array (any backend, Mitsuba's types included), False otherwise."""
+    kind = type(x)
+    if kind.__module__.startswith("drjit"):
+        return True
+    if kind.__module__.startswith(("numpy", "builtins")):
+        return False
+    import drjit as dr
+    return isinstance(x, dr.ArrayBase)
 
 
 def u32(x):
