@@ -3,8 +3,9 @@
 Scenes: Mitsuba's Cornell box (``mi.cornell_box()``, 256x256, path tracer) and the zone
 plate (512x512, one bounce, mono). For each scene, spp and sampler: one warm-up render
 (traces the Python plugin and compiles the kernel, or loads it from Dr.Jit's cache), then
-``--repeats`` timed renders with different seeds. Reported: the median wall time, its ratio
-to ``independent`` at the same spp, the warm-up time, and how many kernels were compiled
+``--repeats`` timed renders with different seeds, round-robin over the samplers so that
+machine load falls on all alike. Reported: the median wall time, its ratio to
+``independent`` at the same spp, the warm-up time, and how many kernels were compiled
 afresh during the timed renders (0 means a seed change reuses the kernel).
 
     python experiments/bench_samplers.py [--repeats 5] [--spp 64,256] [--variant llvm_ad_rgb]
@@ -26,24 +27,30 @@ LOWDISC = ("sobol", "gfsr", "lattice", "hammersley", "halton")
 BUILTIN = ("independent", "stratified", "multijitter", "ldsampler")
 
 
-def timed_renders(scene, repeats):
+def render_once(scene, seed):
     import drjit as dr
     import mitsuba as mi
     start = time.perf_counter()
-    dr.eval(mi.render(scene, seed=1000))
+    dr.eval(mi.render(scene, seed=seed))
     dr.sync_thread()
-    warm = time.perf_counter() - start
-    times, fresh = [], 0
+    return time.perf_counter() - start
+
+
+def interleaved_timings(scenes, repeats):
+    """Warm every scene up, then time them round-robin: load on a shared machine then
+    falls on every configuration alike. Returns per scene (warm-up, median, fresh kernels)."""
+    import drjit as dr
+    warm = [render_once(sc, 1000) for sc in scenes]
+    times = [[] for _ in scenes]
+    fresh = [0 for _ in scenes]
     with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
-        dr.kernel_history()  # clear
         for r in range(repeats):
-            start = time.perf_counter()
-            dr.eval(mi.render(scene, seed=r))
-            dr.sync_thread()
-            times.append(time.perf_counter() - start)
-        history = dr.kernel_history([dr.KernelType.JIT])
-        fresh = sum(1 for k in history if not k.get("cache_hit", True))
-    return warm, statistics.median(times), fresh
+            for k, sc in enumerate(scenes):
+                dr.kernel_history()  # clear
+                times[k].append(render_once(sc, r))
+                history = dr.kernel_history([dr.KernelType.JIT])
+                fresh[k] += sum(1 for h in history if not h.get("cache_hit", True))
+    return [(w, statistics.median(t), f) for w, t, f in zip(warm, times, fresh)]
 
 
 def cornell(sampler: dict, spp: int):
@@ -83,24 +90,23 @@ def main(argv=None):
         colour, make = SCENES[scene_name]
         variant = variants.set_variant(variants.in_colour(args.variant, colour))
         for spp in spps:
-            base = None
-            for cfg in configs:
-                label = cfg["type"] + ("-none" if cfg.get("scramble") == "none" else "")
-                scene = make(cfg, spp)
+            labels = [c["type"] + ("-none" if c.get("scramble") == "none" else "")
+                      for c in configs]
+            scenes = [make(c, spp) for c in configs]
+            timings = interleaved_timings(scenes, args.repeats)
+            base = timings[labels.index("independent")][1]
+            for label, scene, (warm, median, fresh) in zip(labels, scenes, timings):
                 rendered = scene.sensors()[0].sampler().sample_count()
-                warm, median, fresh = timed_renders(scene, args.repeats)
-                if cfg["type"] == "independent":
-                    base = median
                 rows.append({"scene": scene_name, "variant": variant, "spp": spp,
                              "spp_rendered": rendered, "sampler": label,
                              "median_s": median, "warmup_s": warm,
-                             "ratio_to_independent": median / base if base else None,
+                             "ratio_to_independent": median / base,
                              "fresh_kernels_in_timed_renders": fresh,
                              "repeats": args.repeats})
-                r = rows[-1]
                 print(f"{scene_name:<12} {spp:>4} {label:<16} {rendered:>4} spp  "
-                      f"{median:7.3f} s  x{r['ratio_to_independent']:.3f}  "
-                      f"warm-up {warm:6.2f} s  fresh kernels {fresh}", flush=True)
+                      f"{median:7.3f} s  x{median / base:.3f}  warm-up {warm:6.2f} s  "
+                      f"fresh kernels {fresh}", flush=True)
+            del scenes
     machine = f"{platform.node()} ({platform.processor() or platform.machine()}, " \
               f"{__import__('os').cpu_count()} CPUs), mitsuba {mi.__version__}"
     out = Path(args.out)

@@ -4,7 +4,7 @@
   else 0; defaults spacing = 16 px, line_width = 0.5 px (Doi, Yamaguchi and Chiba 1997,
   section 4). Rendered so that each pixel is the pattern's average over its square: the
   `diagonal_grid` texture (lowdisc.mitsuba.textures) is the radiance of an area emitter on
-  a rectangle that an orthographic film sees edge to edge, one bounce, box filter (each
+  a rectangle that an orthographic film sees edge to edge, emission only, box filter (each
   sample counts only in its own pixel). Exact reference: lowdisc.references.diagonal_grid.
 
   Geometry: the rectangle spans [-width, width] x [-height, height] in world x, y; the
@@ -22,8 +22,12 @@
     <default name="spacing" value="16"/>
     <default name="line_width" value="0.5"/>
 
-    <integrator type="path">
-        <integer name="max_depth" value="1"/>
+    <!-- Only the emission seen directly: no light or BSDF samples (Mitsuba's path at
+         max_depth=1 renders the same image but still draws, and computes, its light,
+         BSDF and Russian-roulette samples inside its loop). -->
+    <integrator type="lowdisc_direct">
+        <integer name="emitter_samples" value="0"/>
+        <integer name="bsdf_samples" value="0"/>
     </integrator>
 
     <sensor type="orthographic">

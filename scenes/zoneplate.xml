@@ -3,7 +3,7 @@
   Circular zone plate f = (1 + cos(k r^2)) / 2, k = pi / width (Doi, Yamaguchi and Chiba
   1997, section 4), rendered so that each pixel is the pattern's average over its square:
   the `zoneplate` texture (lowdisc.mitsuba.textures) is the radiance of an area emitter on
-  a rectangle that an orthographic film sees edge to edge, one bounce, box filter (each
+  a rectangle that an orthographic film sees edge to edge, emission only, box filter (each
   sample counts only in its own pixel). Exact reference: lowdisc.references.zoneplate.
 
   Geometry: the rectangle spans [-width, width] x [-height, height] in world x, y; the
@@ -19,8 +19,12 @@
     <default name="width" value="512"/>
     <default name="height" value="512"/>
 
-    <integrator type="path">
-        <integer name="max_depth" value="1"/>
+    <!-- Only the emission seen directly: no light or BSDF samples (Mitsuba's path at
+         max_depth=1 renders the same image but still draws, and computes, its light,
+         BSDF and Russian-roulette samples inside its loop). -->
+    <integrator type="lowdisc_direct">
+        <integer name="emitter_samples" value="0"/>
+        <integer name="bsdf_samples" value="0"/>
     </integrator>
 
     <sensor type="orthographic">

@@ -38,8 +38,8 @@ def mi():
             mitsuba.set_variant(VARIANT)
     except Exception as err:           # no LLVM, too old an LLVM, variant not built
         pytest.skip(f"Mitsuba variant {VARIANT} cannot be used here: {err}")
-    from lowdisc.mitsuba import textures
-    textures.register()
+    import lowdisc
+    lowdisc.register()          # the pattern textures and the emission-only integrator
     return mitsuba
 
 
@@ -145,7 +145,8 @@ def test_scene_defaults_and_overrides(mi):
     assert list(sensor.film().size()) == [512, 512]
     assert sensor.sampler().sample_count() == 64
     assert str(sensor.sampler()).startswith("IndependentSampler")
-    assert "max_depth = 1" in str(scene.integrator())
+    # Emission only: the camera sample is all the sampler is asked for.
+    assert "emitter_samples=0, bsdf_samples=0" in str(scene.integrator())
     scene = mi.load_file(str(SCENES / "zoneplate.xml"), sampler="stratified", spp=16,
                          width=128, height=96)
     sensor = scene.sensors()[0]

@@ -278,3 +278,32 @@ def test_path_tracer_depth8_unbiased(kind):
     a, b = means["independent"], means[kind]
     se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
     assert abs(a.mean() - b.mean()) < 4 * se + 1e-4 * a.mean(), (a.mean(), b.mean(), se)
+
+
+@pytest.mark.parametrize("kind,scramble", ALL_CONFIGS)
+def test_samples_inside_a_symbolic_loop_equal_those_outside(kind, scramble):
+    """Outside loops the sampler passes the dimension pair to the sequence as a constant;
+    inside a symbolic loop (a path tracer's bounce loop) as a JIT counter. Both must give
+    the same samples: draw pairs 1..3 in a dr.while_loop and compare."""
+    spp, pixels = 16, 4
+    s = load(kind, sample_count=spp, scramble=scramble)
+    outside = pixel_pairs(s, pixels, 4)
+    s.set_samples_per_wavefront(spp)
+    s.seed(0, pixels * spp)
+    first = s.next_2d()
+    acc = [mi.Float(0.0) for _ in range(6)]
+    i = mi.UInt32(0)
+
+    def body(i, s, *acc):
+        p = s.next_2d()
+        acc = list(acc)
+        for k in range(3):
+            on = i == k
+            acc[2 * k] = dr.select(on, p.x, acc[2 * k])
+            acc[2 * k + 1] = dr.select(on, p.y, acc[2 * k + 1])
+        return (i + 1, s, *acc)
+
+    i, s, *acc = dr.while_loop((i, s, *acc), lambda i, s, *a: i < 3, body)
+    inside = np.stack([np.array(a) for a in acc], -1).reshape(pixels, spp, 3, 2)
+    assert np.array_equal(np.array(first.x).reshape(pixels, spp), outside[:, :, 0, 0])
+    assert np.array_equal(inside, outside[:, :, 1:, :])

@@ -16,7 +16,10 @@ Parameters:
   range of ``sampling.spherical_*.solid_angle_trusted``) that primitive is sampled by area
   instead, with the matching density, so the estimator stays unbiased.
 - ``emitter_samples``, ``bsdf_samples`` (default 1 each), ``hide_emitters`` (default
-  false): as in Mitsuba's ``direct``.
+  false): as in Mitsuba's ``direct``; both 0 renders only the emission seen directly,
+  drawing nothing from the sampler but the camera sample (what the pattern scenes need:
+  Mitsuba's ``path`` at ``max_depth=1`` still draws its light, BSDF and Russian-roulette
+  samples inside its loop, masked off but computed).
 
 Each light sample consumes ``next_1d`` (primitive choice) and ``next_2d`` (direction);
 each BSDF sample ``next_1d`` and ``next_2d``. A light sample is tested by a shadow ray to
@@ -142,10 +145,9 @@ def make_integrator_class():
                                  f"{self.light_sampling!r}")
             self.emitter_samples = int(props.get("emitter_samples", 1))
             self.bsdf_samples = int(props.get("bsdf_samples", 1))
-            if self.emitter_samples < 0 or self.bsdf_samples < 0 or \
-                    self.emitter_samples + self.bsdf_samples == 0:
+            if self.emitter_samples < 0 or self.bsdf_samples < 0:
                 raise ValueError("lowdisc_direct: emitter_samples and bsdf_samples must be "
-                                 ">= 0 and not both 0")
+                                 ">= 0 (both 0: only the emission seen directly)")
             self.hide_emitters = bool(props.get("hide_emitters", False))
             self._lights = None       # (scene id, device arrays), built on first render
 
@@ -248,8 +250,10 @@ def make_integrator_class():
             result = mi.Spectrum(0.0)
             if not self.hide_emitters:
                 result += si.emitter(scene, active).eval(si, active)
-            bsdf = si.bsdf(ray)
             n_em, n_bs = self.emitter_samples, self.bsdf_samples
+            if n_em == n_bs == 0:
+                return result, valid, []
+            bsdf = si.bsdf(ray)
             lights = self._device_lights(scene) if self.light_sampling == "solid_angle" else None
             smooth = valid & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
 

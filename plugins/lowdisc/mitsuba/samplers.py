@@ -94,7 +94,9 @@ def _read_properties(name: str, props) -> dict:
         raise ValueError("gfsr sampler: table must be true: a GFSR word depends on the "
                          "words before it, so kernels read the sequence from a table "
                          "(random access by jump-ahead exists on the host only)")
-    table_max_mb = get("table_max_mb", 256.0)
+    # gfsr's unrandomised form reads one stream for the whole image (512 MiB at 512x512,
+    # 256 spp), so its default bound is its stream limit.
+    table_max_mb = get("table_max_mb", 1024.0 if name == "gfsr" else 256.0)
     if not table_max_mb > 0:
         raise ValueError(f"{name} sampler: table_max_mb must be positive, got {table_max_mb!r}")
     capacity = get("max_sample_count", 0)
@@ -133,6 +135,7 @@ def make_sampler_class(name: str):
             self._dim = None
             self._pixel = None
             self._pixels = 1
+            self._static_dim = None
             self.set_sample_count(self.config["sample_count"])
 
         # -- configuration ---------------------------------------------------------
@@ -210,6 +213,7 @@ def make_sampler_class(name: str):
             self._pixel_key = hashing.hash_words(s, self._pixel)
             self._index = mi.UInt32(index)
             self._dim = dr.opaque(mi.UInt32, 0)
+            self._static_dim = 0
 
         # -- Mitsuba's interface ---------------------------------------------------
         def seed(self, seed, wavefront_size=0xFFFFFFFF):
@@ -231,6 +235,7 @@ def make_sampler_class(name: str):
                 offset = dr.opaque(mi.UInt32, self.sample_offset)
                 self._index = lane - pixel * spp + offset
                 self._dim = dr.opaque(mi.UInt32, 0)
+                self._static_dim = 0
             else:
                 # Scalar variants seed each pixel with a number unique to it: it serves as
                 # the pixel's number (the block of the global sequence in unrandomised mode).
@@ -276,10 +281,13 @@ def make_sampler_class(name: str):
         def _check_table_bytes(self, nbytes: int) -> None:
             limit = self.config["table_max_mb"] * 2 ** 20
             if nbytes > limit:
+                fix = ("use scramble 'xor' or 'owen' (a per-pixel table) or fewer pixels or "
+                       "samples" if name == "gfsr" else "set table to false to generate on "
+                       "the fly")
                 raise ValueError(
                     f"{name} sampler: its look-up table would take {nbytes / 2**20:.1f} MiB, "
                     f"more than table_max_mb = {self.config['table_max_mb']:g}; raise "
-                    "table_max_mb, or set table to false to generate on the fly")
+                    f"table_max_mb, or {fix}")
 
         def table_bytes(self) -> int:
             """Bytes of the look-up table the last samples were read from (0: none)."""
@@ -293,6 +301,16 @@ def make_sampler_class(name: str):
                 raise RuntimeError(f"{name} sampler: seed() must be called before sampling")
             pair = self._dim
             self._dim = pair + 1
+            if jit:
+                # Outside symbolic loops and calls the pair is known when tracing: pass it
+                # as a Python int, so the family compiles just that pair's code (pair 0
+                # skips its index shuffle). Inside one, a traced body runs for every
+                # iteration, so the pair must be the JIT counter; from then on it is.
+                if self._static_dim is not None and not dr.flag(dr.JitFlag.SymbolicScope):
+                    pair = self._static_dim
+                    self._static_dim += 1
+                else:
+                    self._static_dim = None
             words = family.pixel_words(self._index, pair if jit else int(pair),
                                        self.set_size(), self.scramble, self._pixel_key,
                                        capacity=self.capacity(), pixel=self._pixel,
@@ -329,6 +347,7 @@ def make_sampler_class(name: str):
                     value = getattr(self, attr)
                     setattr(other, attr, type(value)(value) if jit else value.copy())
                 other._dim = type(self._dim)(self._dim) if jit else self._dim
+                other._static_dim = self._static_dim
                 other._pixels = self._pixels
             return other
 
