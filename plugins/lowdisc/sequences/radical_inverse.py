@@ -69,7 +69,6 @@ MAX_BASE = 1 << 16
 _TAG_SHIFT = 0x5F1F7
 _TAG_PERMUTE = 0x9E12
 _TAG_OWEN = 0x0E3E
-_TAG_MULTIPLIER = 0x6A09E667
 
 
 def _first_primes(count: int) -> np.ndarray:
@@ -161,19 +160,37 @@ def _divide(x, d: int):
     return x // np.uint32(d)  # numpy divides by a scalar with libdivide: fast and exact
 
 
+_ODD_REMIX = 0x2C9277B5   # odd: a bijective remix of a hash word for a second draw
+
+
 def _below(h, m: int):
     """A hash word reduced to [0, m) (bias below m / 2^32, see the module docstring)."""
     return arrays.mulhi(h, m)
 
 
 def _affine_digit(d, h, base: int, unit: bool):
-    """(a d + c) mod b with c and (unless ``unit``, i.e. a digital shift) a drawn from h."""
+    """(a d + c) mod b with c and (unless ``unit``, i.e. a digital shift) a drawn from h.
+
+    c comes from the top bits of h, a from the top bits of h times an odd constant (every
+    bit of h reaches them), so one well-mixed word serves both. The reduction uses that
+    a d + c < b^2: a few conditional subtractions in small bases, one division otherwise.
+    """
     c = _below(h, base)
     if unit:
         y = d + c
     else:
-        a = _below(hashing.mix32(h ^ _TAG_MULTIPLIER), base - 1) + 1
+        a = _below(h * _ODD_REMIX, base - 1) + 1
         y = a * d + c
+    if base <= 5:
+        # y < b^2; subtract b, 2b, 4b, ... while they fit (b^2 <= 4b for b <= 4; <= 8b)
+        step = base
+        steps = []
+        while step < base * base:
+            steps.append(step)
+            step *= 2
+        for s in reversed(steps):
+            y = arrays.select(y >= s, y - s, y)
+        return y
     return y - _divide(y, base) * base
 
 
