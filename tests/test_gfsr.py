@@ -410,3 +410,21 @@ def test_mean_over_randomised_pixels_is_unbiased(scramble):
         per_pixel = (np.exp(-x) * np.cos(np.pi * y / 2)).reshape(k, n).mean(axis=1)
         err = abs(per_pixel.mean() - exact)
         assert err < 5 * per_pixel.std(ddof=1) / math.sqrt(k)
+
+
+def test_randomised_pixels_read_their_own_windows():
+    """A digital shift keeps the pairwise XOR differences of a point set, so pixels reading
+    the same window would share them; pixels with different keys must not (else every
+    pixel repeats one shifted GFSR set)."""
+    n = 16
+    j = np.arange(n, dtype=np.uint32)
+
+    def signature(key):
+        w0, _ = gfsr.pixel_words(j, 0, n, "xor", np.full(n, key, dtype=np.uint32))
+        return frozenset(int(a ^ b) for a in w0 for b in w0 if a != b)
+
+    sigs = [signature(k) for k in range(1, 21)]
+    assert len(set(sigs)) == len(sigs)
+    # and one pixel's window is a run of consecutive stream points: its XOR differences
+    # are those of some block of the table
+    assert all(len(s) == n * (n - 1) for s in sigs)

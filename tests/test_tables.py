@@ -63,8 +63,9 @@ def test_unrandomised_sequence_table_covers_every_pixel():
 def test_gfsr_always_reads_a_table():
     with pytest.raises(Exception, match="table must be true"):
         mi.load_dict({"type": "gfsr", "table": False})
+    from lowdisc.sequences import gfsr
     _, _, s = samples("gfsr", True, "xor")
-    assert s.table_bytes() == 4 * 2 * 16
+    assert s.table_bytes() == 4 * 2 * gfsr.WINDOW_POINTS     # the window table
 
 
 def test_halton_table_refuses_scrambles_it_cannot_hold():

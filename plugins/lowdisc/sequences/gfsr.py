@@ -483,13 +483,14 @@ index_bits = hashing.index_bits
 
 
 MAX_STREAM_WORDS = 1 << 28  # the unrandomised global stream's table: at most 1 GiB
+WINDOW_POINTS = 1 << 20     # randomised pixels read windows of the first 2^20 points (8 MiB)
 
 
 def kernel_table_words(n: int, scramble: str, capacity: int | None = None,
                        pixels: int = 1) -> int:
     """Words of the table a kernel reads for these pixel parameters."""
     bits = index_bits(n if capacity is None else capacity)
-    return (2 * int(pixels) << bits) if scramble == "none" else (2 << bits)
+    return (2 * int(pixels) << bits) if scramble == "none" else 2 * WINDOW_POINTS
 
 
 def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
@@ -497,13 +498,15 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
                 base=None):
     """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
 
-    Point i of the pixel sequence is (u_{2i}, u_{2i+1}), read from a table of the first
-    2^(bits+1) words, bits = ceil(log2(capacity)), (``table_words``; inside a kernel a
-    ``dr.gather`` from a device copy). Sample j reads point i = a nested shuffle of j
-    within [0, 2^bits) keyed by (pixel, pair), then each word gets the per-pair
-    randomisation ``scramble``: the padding of ``sobol.pixel_words``. The shuffle maps the
-    first 2^m samples of a pixel onto an aligned run of 2^m consecutive GFSR points, so a
-    pixel extended from 2^m to 2^(m+1) samples keeps its points and adds the adjacent run.
+    Point i of the stream is (u_{2i}, u_{2i+1}), read from a table (``table_words``;
+    inside a kernel a ``dr.gather`` from a device copy). A randomised pixel owns the window
+    of 2^bits consecutive points (bits = ceil(log2(capacity))) at an offset drawn from its
+    key, among the first WINDOW_POINTS points; sample j reads window point i = a nested
+    shuffle of j within [0, 2^bits) keyed by (pixel, pair), then each word gets the
+    per-pair randomisation ``scramble``: the padding of ``sobol.pixel_words``. The shuffle
+    maps the first 2^m samples of a pixel onto an aligned run of 2^m consecutive points,
+    so a pixel extended from 2^m to 2^(m+1) samples keeps its points and adds the adjacent
+    run.
 
     With ``scramble == "none"`` (the paper's set-up) the pixels read one global GFSR
     stream: pixel ``pixel`` owns points [pixel * 2^bits, (pixel + 1) * 2^bits), pair 0 in
@@ -520,7 +523,9 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     if isinstance(cap, bool) or int(cap) != cap or not n <= cap <= MAX_CAPACITY:
         raise ValueError(f"capacity must be an integer in n..{MAX_CAPACITY} (n = {n}), got {capacity!r}")
     bits = index_bits(cap)
-    table = table_words(2 << bits, trinomial, delay)
+    if (1 << bits) > WINDOW_POINTS:
+        raise ValueError(f"capacity must be at most {WINDOW_POINTS} points for randomised "
+                         f"gfsr (the window table), got {cap}")
     pair_word = hashing.word(pair, like=j)
     if scramble == "none":
         i = hashing.shuffle_low_bits(j, hashing.hash_words(pair_word, 0x6F5E), bits)
@@ -542,7 +547,14 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
         return _gather_point(table_words(length, trinomial, delay), g)
     pk = hashing.hash_combine(key, pair_word)
     i = hashing.shuffle_low_bits(j, pk ^ 0x11, bits)
-    w0, w1 = _gather_point(table, i)
+    # Each pixel reads its own window of the stream, at an offset drawn from its key (the
+    # same for all its pairs), in whole blocks of 2^bits points so that a pixel's prefixes
+    # stay runs of consecutive points. With one shared window every pixel would get a
+    # digital shift of the same few points; GFSR's first points are no better spread than
+    # random ones, and a bad set repeated in every pixel made 16 spp worse than random.
+    blocks = WINDOW_POINTS >> bits
+    start = arrays.mulhi(hashing.hash_combine(key, hashing.word(0x6F5F, like=j)), blocks) << bits
+    w0, w1 = _gather_point(table_words(2 * WINDOW_POINTS, trinomial, delay), start + i)
     if scramble == "owen":
         return (hashing.nested_uniform_scramble(w0, pk ^ 0x12),
                 hashing.nested_uniform_scramble(w1, pk ^ 0x13))
