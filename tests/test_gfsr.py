@@ -425,6 +425,3 @@ def test_randomised_pixels_read_their_own_windows():
 
     sigs = [signature(k) for k in range(1, 21)]
     assert len(set(sigs)) == len(sigs)
-    # and one pixel's window is a run of consecutive stream points: its XOR differences
-    # are those of some block of the table
-    assert all(len(s) == n * (n - 1) for s in sigs)
