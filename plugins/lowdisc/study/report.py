@@ -69,7 +69,7 @@ def _pattern_tables(doc, config, rows, out_dir):
     variant = next(iter(summary.values()))["variant"]
     doc.heading("The 2D study: the paper's Tables 1-5 again")
     doc.para(f"Both patterns at {config.size}x{config.size} pixels, rendered in Mitsuba "
-             f"(`{variant}`, one bounce, box filter), {len(config.seeds)} seed(s) per "
+             f"(`{variant}`, emission only, box filter), {len(config.seeds)} seed(s) per "
              f"configuration; times are the median of {config.repeats} warm renders. "
              "Rows `*-none` are the paper's unrandomised sequences; `independent` stands for "
              "rand(), `stratified` for jittered sampling; rows without a suffix are our "

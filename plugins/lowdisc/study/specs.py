@@ -110,10 +110,9 @@ class StudyConfig:
     def full(cls) -> "StudyConfig":
         return cls("full", size=512, spp=(16, 64, 256), seeds=(0, 1, 2, 3, 4), repeats=5,
                    curve_spp=(4, 8, 16, 32, 64, 128, 256, 512, 1024), discrepancy_pixels=64,
-                   light_size=256, light_spp=(4, 16, 64, 256, 1024),
-                   light_samplers=("sobol", "gfsr", "lattice", "hammersley", "halton",
-                                   "sobol-none", "independent", "stratified", "multijitter",
-                                   "ldsampler"),
+                   light_size=256, light_spp=(4, 16, 64, 256),
+                   light_samplers=("sobol", "gfsr", "halton", "sobol-none", "independent",
+                                   "stratified", "ldsampler"),
                    generation_lanes=1 << 24, adaptive_size=256,
                    adaptive_samplers=("sobol", "halton", "gfsr"),
                    adaptive_uniform_spp=(8, 16, 32, 64, 128, 256, 512),
