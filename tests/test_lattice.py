@@ -384,17 +384,18 @@ def test_shuffle_index_is_a_permutation():
 
 
 @pytest.mark.parametrize("n", [64, 100, 256, 1000])
-def test_shuffle_index_blocks_are_independent(n):
-    # For a uniformly random permutation the 4 x 4 block table of (j, pi(j)) is
-    # asymptotically chi-square with 9 degrees of freedom (fixed margins); summed over 200
-    # independent keys it is chi-square with 1800. A nested shuffle (which keeps the top
-    # bit of j) or a too-short Feistel network fails this by far.
+@pytest.mark.parametrize("k", [4, 8])
+def test_shuffle_index_blocks_are_independent(n, k):
+    # For a uniformly random permutation the k x k block table of (j, pi(j)) is
+    # asymptotically chi-square with (k-1)^2 degrees of freedom (fixed margins); summed
+    # over 400 independent keys it is chi-square with 400 (k-1)^2. A nested shuffle (which
+    # keeps the top bit of j) or too few mixing rounds fails this by far.
     from scipy.stats import chi2
-    keys = 200
+    keys = 400
     j = np.arange(n, dtype=np.uint32)
-    stat = sum(_quadrant_statistic(n, lattice.shuffle_index(j, n, np.full(n, key, np.uint32)))
+    stat = sum(_quadrant_statistic(n, lattice.shuffle_index(j, n, np.full(n, key, np.uint32)), k)
                for key in range(keys))
-    assert chi2.sf(stat * (n - 1) / n, 9 * keys) > 1e-6
+    assert chi2.sf(stat * (n - 1) / n, (k - 1) ** 2 * keys) > 1e-6
 
 
 def test_shuffle_index_drjit_equals_numpy():

@@ -16,8 +16,8 @@ backend.
   maps every aligned block of 2^m indices onto an aligned block of 2^m indices.
 - ``shuffle_low_bits``: the nested (prefix-keeping) shuffle of [0, 2^bits) with which
   sequences pad their later dimension pairs.
-- ``permute_index``: a keyed pseudo-random permutation of [0, n) for any n (Feistel network
-  and cycle walking), with which point sets pad theirs.
+- ``permute_index``: a keyed pseudo-random permutation of [0, n) for any n (multiply-
+  xorshift rounds and cycle walking), with which point sets pad theirs.
 """
 
 from __future__ import annotations
@@ -110,31 +110,42 @@ def shuffle_low_bits(j, key, bits: int):
     return nested_uniform_scramble(j << (32 - bits), key) >> (32 - bits)
 
 
-FEISTEL_ROUNDS = 8
+PERMUTE_ROUNDS = 6
 
 
-def _feistel(x, round_keys, bits: int):
-    """Keyed bijection of [0, 2^bits): an unbalanced Feistel network with mix32 rounds."""
-    hi_bits, lo_bits = bits - bits // 2, bits // 2
-    for k in round_keys:
-        hi, lo = x >> lo_bits, x & ((1 << lo_bits) - 1)
-        x = (lo << hi_bits) | (hi ^ (hash_combine(k, lo) & ((1 << hi_bits) - 1)))
-        hi_bits, lo_bits = lo_bits, hi_bits
+def _masked_rounds(x, key, bits: int):
+    """Keyed bijection of [0, 2^bits): rounds of (odd multiply, add, xorshift) mod 2^bits.
+
+    An odd multiply and an add carry low bits upward, the xorshift carries high bits
+    down; each is a bijection of [0, 2^bits). The multipliers and addends come from a
+    per-lane key schedule (a Weyl sequence on the key word), so different keys give
+    unrelated permutations.
+    """
+    mask = (1 << bits) - 1
+    shift = max(1, (bits + 1) // 2)
+    x = (x ^ key) & mask
+    k = key
+    for _ in range(PERMUTE_ROUNDS):
+        k = k * GOLDEN + 0x7F4A7C15
+        x = (x * ((k >> 8) | 1)) & mask
+        x = (x + (k >> 20)) & mask
+        x = x ^ (x >> shift)
     return x
 
 
 def permute_index(j, n: int, key):
     """A keyed pseudo-random permutation of [0, n) applied to ``j`` (all j < n).
 
-    Every output bit depends on every input bit: a Feistel network (Luby and Rackoff 1988)
-    with mix32 round functions permutes [0, 2^ceil(log2 n)), and cycle walking (Black and
-    Rogaway 2002) restricts it to [0, n) in under two steps on average. The domain is small
-    and every permutation is used whole, so more rounds than the asymptotic four are
-    needed: with four, the block counts of (j, pi(j)) fail a pooled chi-square test
-    (tests/test_lattice.py); with eight they pass like random permutations. Point sets pad
-    their later dimension pairs with it. ``key`` is a word or one word per lane. Indices
-    must be below n (numpy checks; in a kernel it is the caller's contract, as every point
-    set has j < n).
+    Every output bit depends on every input bit: six rounds of odd multiplies, adds and
+    xorshifts modulo 2^ceil(log2 n) (``_masked_rounds``), restricted to [0, n) by cycle
+    walking (Black and Rogaway 2002) in under two steps on average. With fewer rounds the
+    block counts of (j, pi(j)) over many keys fail a pooled chi-square test of
+    independence (4 rounds: worst p ~ 0.01 over block sizes 2..8 and n = 16..4096; 6
+    rounds: 0.19; see tests/test_lattice.py). About a quarter of the cost of the 8-round
+    Feistel network used before, which cost lattice and Hammersley 20% in a path tracer.
+    Point sets pad their later dimension pairs with it. ``key`` is a word or one word per
+    lane. Indices must be below n (numpy checks; in a kernel it is the caller's contract,
+    as every point set has j < n).
     """
     if int(n) != n or n < 1:
         raise ValueError(f"n must be a positive integer, got {n!r}")
@@ -145,19 +156,21 @@ def permute_index(j, n: int, key):
         return j & 0
     bits = (n - 1).bit_length()
     like = key if arrays.is_jit(key) else j
-    key = word(key, like)
-    round_keys = [hash_combine(key, word(r, like)) for r in range(FEISTEL_ROUNDS)]
-    y = _feistel(j, round_keys, bits)
+    key = mix32(word(key, like))
+    if not arrays.is_jit(key):
+        key = np.broadcast_to(key, np.broadcast_shapes(np.shape(key), np.shape(j))).copy()
+    y = _masked_rounds(j, key, bits)
     if n == 1 << bits:
         return y
     if arrays.is_jit(y):
         import drjit as dr
         (y,) = dr.while_loop((y,), lambda y: y >= n,
-                             lambda y: (_feistel(y, round_keys, bits),),
+                             lambda y: (_masked_rounds(y, key, bits),),
                              labels=("y",), label="lowdisc_permute_index")
         return y
+    y = arrays.u32(y).copy()
     todo = y >= n
     while np.any(todo):
-        y = np.where(todo, _feistel(y, round_keys, bits), y).astype(np.uint32, copy=False)
+        y[todo] = _masked_rounds(y[todo], key[todo], bits)
         todo = y >= n
     return y

@@ -17,7 +17,7 @@ same backend.
 Randomisation: Cranley-Patterson rotation (``"shift"``), p -> {p + u} with u uniform; in
 32-bit fixed point that is a wrapping addition of one hashed word per coordinate. The
 per-pixel form (``pixel_words``) gives every dimension pair the 2D lattice; pairs after
-the first read it in a keyed pseudo-random order (``shuffle_index``, a Feistel network),
+the first read it in a keyed pseudo-random order (``shuffle_index`` = ``hashing.permute_index``),
 so they are stratified like the pixel position but not correlated with it.
 
 Generators: ``best_generator(N, criterion)`` maximises the minimal toroidal distance
