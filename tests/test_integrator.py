@@ -90,3 +90,26 @@ def test_bad_light_sampling_value():
     load("cornell_box", "rgb")
     with pytest.raises(Exception, match="light_sampling must be one of"):
         mi.load_dict({"type": "lowdisc_direct", "light_sampling": "both"})
+
+
+def test_area_mode_weights_delta_lights_fully():
+    """A point light can only be reached by light sampling: its MIS weight must be 1, so
+    area mode matches Mitsuba's direct integrator on a point-lit plane (image means over
+    4 seeds within 4 combined standard errors)."""
+    load("cornell_box", "rgb")
+    scene_dict = {"type": "scene",
+                  "sensor": {"type": "perspective", "fov": 60,
+                             "to_world": mi.ScalarTransform4f().look_at(
+                                 origin=[0, 0, 3], target=[0, 0, 0], up=[0, 1, 0]),
+                             "film": {"type": "hdrfilm", "width": 16, "height": 16},
+                             "sampler": {"type": "independent", "sample_count": 64}},
+                  "plane": {"type": "rectangle", "bsdf": {"type": "diffuse"}},
+                  "light": {"type": "point", "position": [0.3, 0.2, 1.0],
+                            "intensity": {"type": "spectrum", "value": 5.0}}}
+    scene = mi.load_dict(scene_dict)
+    ours = mi.load_dict({"type": "lowdisc_direct", "light_sampling": "area"})
+    theirs = mi.load_dict({"type": "direct"})
+    a = np.array([np.mean(np.array(mi.render(scene, integrator=ours, seed=s))) for s in range(4)])
+    b = np.array([np.mean(np.array(mi.render(scene, integrator=theirs, seed=s))) for s in range(4)])
+    se = np.sqrt(a.var(ddof=1) / 4 + b.var(ddof=1) / 4)
+    assert abs(a.mean() - b.mean()) < 4 * se + 1e-3 * b.mean(), (a.mean(), b.mean())

@@ -149,3 +149,8 @@ def test_adaptive_spends_samples_where_needed_and_its_bias_is_small():
 def test_progressive_rejects_bad_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
         render.render_progressive(zoneplate(), **kwargs)
+
+
+def test_progressive_refuses_unrandomised_samplers():
+    with pytest.raises(ValueError, match="randomised sampler"):
+        render.render_progressive(zoneplate(scramble="none"), target=0.01)

@@ -102,6 +102,10 @@ def cmd_study(args) -> int:
             raise UsageError(f"unknown sampler {unknown[0]!r}; choose from "
                              f"{', '.join(BY_LABEL)}")
         config.samplers = labels
+        # every part keeps only the samplers asked for
+        for attr in ("curve_samplers", "light_samplers", "fig12_samplers",
+                     "adaptive_samplers", "table_samplers"):
+            setattr(config, attr, tuple(s for s in getattr(config, attr) if s in labels))
     if args.scenes:
         scenes = _str_list(args.scenes)
         for s in scenes:
@@ -109,8 +113,15 @@ def cmd_study(args) -> int:
                 scene_path(s)
             except FileNotFoundError as err:
                 raise UsageError(str(err)) from None
+        from .study.lights import LIGHT_SCENES
+        known = ("zoneplate", "diagonal_grid") + tuple(LIGHT_SCENES)
+        other = [s for s in scenes if s not in known]
+        if other:
+            raise UsageError(f"scene {other[0]!r} is not part of the study; its scenes are "
+                             f"{', '.join(known)}")
         config.patterns = tuple(s for s in scenes if s in ("zoneplate", "diagonal_grid"))
-        config.extra["light_scenes"] = tuple(s for s in scenes if s not in config.patterns)
+        config.light_scenes = tuple(s for s in scenes if s in LIGHT_SCENES)
+        config.adaptive_scenes = tuple(s for s in config.adaptive_scenes if s in scenes)
     if args.spp:
         spp = _int_list(args.spp, "spp")
         if min(spp) <= 0:
@@ -153,13 +164,20 @@ def _check_writable(out: Path) -> None:
 
 
 def _check_variant(name: str | None) -> None:
+    """The variant asked for (--variant, else $LOWDISC_VARIANT) must exist and run here,
+    and the study needs a JIT one."""
+    import os
+    from . import variants
+    name = name or os.environ.get(variants.ENV_VAR) or None
     if not name:
         return
-    from . import variants
     try:
         variants.check_variant(name)
     except variants.VariantError as err:
         raise UsageError(str(err)) from None
+    if name.startswith("scalar"):
+        raise UsageError(f"the study needs a JIT variant (llvm_ad_* or cuda_ad_*), not "
+                         f"{name}; scalar variants are for single renders and tests")
 
 
 # -- lowdisc info ---------------------------------------------------------------------
@@ -219,6 +237,12 @@ def main(argv=None) -> int:
     try:
         return args.fn(args)
     except UsageError as err:
+        print(f"lowdisc: error: {err}", file=sys.stderr)
+        return 2
+    except Exception as err:
+        from .variants import VariantError
+        if not isinstance(err, VariantError):
+            raise
         print(f"lowdisc: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -40,14 +40,18 @@ def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) 
     """Render ``spp`` samples per pixel in ``passes`` passes of spp/passes samples each.
 
     Pass k renders samples [k * spp/passes, (k+1) * spp/passes) of every pixel's sequence,
-    so the result equals a one-pass render of ``spp`` samples up to float rounding.
+    so with a box filter (each sample in its own pixel) the result equals a one-pass render
+    of ``spp`` samples up to float rounding; with a wider filter it is the mean of the
+    passes' normalised images, which differs slightly at pixels of uneven weight.
     """
     import mitsuba as mi
+    if int(spp) != spp or spp < 1:
+        raise ValueError(f"spp must be a positive integer, got {spp!r}")
     if passes < 1 or spp % passes:
         raise ValueError(f"passes must be a positive divisor of spp={spp}, got {passes}")
     sampler = _lowdisc_sampler(scene, sensor)
     per = spp // passes
-    saved = (sampler.config["capacity"], sampler.sample_offset)
+    saved = (sampler.config["capacity"], sampler.sample_offset, sampler.sample_count())
     try:
         sampler.set_max_sample_count(spp)
         total = None
@@ -57,7 +61,8 @@ def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) 
                              dtype=np.float64)
             total = image if total is None else total + image
     finally:
-        sampler.config["capacity"], sampler.sample_offset = saved
+        sampler.config["capacity"], sampler.sample_offset = saved[0], saved[1]
+        sampler.set_sample_count(saved[2])
     return total / passes
 
 
@@ -116,6 +121,10 @@ def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
     channels = 1 if mi.is_monochromatic else 3
     pixels = width * height
     sampler = _lowdisc_sampler(scene, sensor)
+    if sampler.scramble == "none":
+        raise ValueError("render_progressive needs a randomised sampler: with scramble "
+                         "'none' every replicate is the same, so the error estimate would "
+                         "be 0 and every pixel would stop after one round")
     saved = (sampler.config["capacity"], sampler.sample_count(), sampler.sample_offset)
     # The loop lays out its own lanes (seed_lanes); fix the sequence length up front so
     # that every round continues the same randomised sequences.

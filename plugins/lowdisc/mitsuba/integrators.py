@@ -21,7 +21,8 @@ Parameters:
   Mitsuba's ``path`` at ``max_depth=1`` still draws its light, BSDF and Russian-roulette
   samples inside its loop, masked off but computed).
 
-Each light sample consumes ``next_1d`` (primitive choice) and ``next_2d`` (direction);
+With ``"solid_angle"`` each light sample consumes ``next_1d`` (primitive choice) and
+``next_2d`` (direction), with ``"area"`` one ``next_2d`` (Mitsuba reuses it for the choice);
 each BSDF sample ``next_1d`` and ``next_2d``. A light sample is tested by a shadow ray to
 the sampled point and the emitter is evaluated there, so solid-angle sampling accepts
 emitters of uniform radiance only (a clear error otherwise; ``"area"`` handles textures).
@@ -119,9 +120,10 @@ def extract_light_primitives(scene) -> dict:
 def _require_uniform_radiance(params, shape) -> None:
     """Light samples evaluate the emitter at a synthesised point without texture
     coordinates, so solid-angle sampling accepts only uniform radiance (and says so)."""
-    prefix = f"{shape.id()}.emitter.radiance."
-    keys = [k for k in params.keys() if k.startswith(prefix)]
-    if keys and keys != [prefix + "value"]:
+    import mitsuba as mi
+    keys = [k for k in mi.traverse(shape.emitter()).keys() if k.startswith("radiance.")]
+    uniform = {"radiance.value"}, {"radiance.values", "radiance.wavelengths"}
+    if keys and set(keys) not in uniform:
         raise ValueError(
             f"lowdisc_direct: light_sampling='solid_angle' needs a uniform (not textured) "
             f"radiance on emitter shape {shape.id()!r}; use light_sampling='area' for "
@@ -149,24 +151,23 @@ def make_integrator_class():
                 raise ValueError("lowdisc_direct: emitter_samples and bsdf_samples must be "
                                  ">= 0 (both 0: only the emission seen directly)")
             self.hide_emitters = bool(props.get("hide_emitters", False))
-            self._lights = None       # (scene id, device arrays), built on first render
 
         def _device_lights(self, scene):
-            key = id(scene)
-            if self._lights is None or self._lights[0] != key:
-                host = extract_light_primitives(scene)
-                dev = {"kind": mi.UInt32(host["kind"].astype(np.uint32)),
-                       "prim": mi.UInt32(host["prim"].astype(np.uint32)),
-                       "first": mi.Int32(host["first_of_id"].astype(np.int32)),
-                       "rect": mi.UInt32(host["rect_of_id"].astype(np.uint32)),
-                       "count": len(host["kind"]),
-                       "dist": mi.DiscreteDistribution(mi.Float(host["prob"]))}
-                dev["emitter"] = mi.UInt32(host["emitter_id"].astype(np.uint32))
-                for name in ("p0", "e1", "e2", "normal"):
-                    a = host[name].astype(np.float32)
-                    dev[name] = [mi.Float(a[:, k]) for k in range(3)]
-                self._lights = (key, dev)
-            return self._lights[1]
+            """Device arrays of the scene's light primitives, read afresh at every render
+            (a render traces ``sample`` once), so lights moved through mi.traverse are
+            followed. The arrays are kernel inputs, not literals: no recompilation."""
+            host = extract_light_primitives(scene)
+            dev = {"kind": mi.UInt32(host["kind"].astype(np.uint32)),
+                   "prim": mi.UInt32(host["prim"].astype(np.uint32)),
+                   "first": mi.Int32(host["first_of_id"].astype(np.int32)),
+                   "rect": mi.UInt32(host["rect_of_id"].astype(np.uint32)),
+                   "count": len(host["kind"]),
+                   "dist": mi.DiscreteDistribution(mi.Float(host["prob"]))}
+            dev["emitter"] = mi.UInt32(host["emitter_id"].astype(np.uint32))
+            for name in ("p0", "e1", "e2", "normal"):
+                a = host[name].astype(np.float32)
+                dev[name] = [mi.Float(a[:, k]) for k in range(3)]
+            return dev
 
         @staticmethod
         def _hit_primitive(lights, eid, first, hit, active):
@@ -231,6 +232,8 @@ def make_integrator_class():
             ok &= ~scene.ray_test(si.spawn_ray_to(point), ok)
             light = mi.SurfaceInteraction3f(si)
             light.p = point
+            # The primitive's face normal (its one-sidedness): with vertex normals on an
+            # emitter mesh, Mitsuba's own test near silhouettes may differ slightly.
             light.n = self._gather_vec(lights["normal"], index)
             light.sh_frame = mi.Frame3f(light.n)
             light.wi = light.sh_frame.to_local(-direction)
@@ -269,6 +272,10 @@ def make_integrator_class():
                     pdf, direction, ok = ds.pdf, ds.d, smooth & (ds.pdf != 0)
                 f, f_pdf = bsdf.eval_pdf(ctx, si, si.to_local(direction), ok)
                 w = _mis(pdf * n_em, f_pdf * n_bs) if n_bs else mi.Float(1.0)
+                if lights is None:
+                    # BSDF sampling never hits a point, spot or directional light: the
+                    # light sample carries it alone (weight 1), as in Mitsuba's direct.
+                    w = dr.select(ds.delta, 1.0, w)
                 result += dr.select(ok, weight * f * (w / n_em), 0.0)
 
             for _ in range(n_bs):

@@ -19,7 +19,8 @@ How Mitsuba calls a sampler (measured on 3.9.1, see ../shared/DESIGN.md):
   image. ``lowdisc.render.render_passes`` renders in passes correctly, by moving the
   sampler's ``sample_offset`` forward instead.
 - Scalar variants: the sampler is forked per thread and ``seed(s)`` per pixel with a seed
-  unique to the pixel; ``advance()`` after every sample moves to the next index j.
+  unique to the pixel; ``advance()`` after every sample moves to the next index j. A
+  pixel re-seeded after only part of its samples (multi-pass scalar rendering) raises.
 
 Every call to ``next_1d``/``next_2d`` consumes one dimension *pair*; ``next_1d`` returns
 the first coordinate of its pair. Pair 0 is therefore the position in the pixel (Mitsuba's
@@ -103,6 +104,11 @@ def _read_properties(name: str, props) -> dict:
     if int(capacity) != capacity or capacity < 0:
         raise ValueError(f"{name} sampler: max_sample_count must be a non-negative integer "
                          f"(0: the sample count), got {capacity!r}")
+    if capacity and capacity < count:
+        raise ValueError(f"{name} sampler: max_sample_count ({capacity}) must be at least "
+                         f"sample_count ({count})")
+    if capacity:
+        family.check_count(int(capacity), **params)
     if table and name != "gfsr":
         family.base_table_length(int(count), scramble, None, 1, **params)  # validates
     return {"sample_count": int(count), "scramble": scramble, "base_seed": int(seed),
@@ -237,6 +243,13 @@ def make_sampler_class(name: str):
                 self._dim = dr.opaque(mi.UInt32, 0)
                 self._static_dim = 0
             else:
+                # A pixel re-seeded after only some of its samples means Mitsuba is
+                # rendering in passes: each pass would restart the pixel's sequence (a
+                # point set would sample only a strip of the pixel). Refuse, as in JIT.
+                done = getattr(self, "_advances", 0)
+                if 0 < done < self.sample_count():
+                    raise RuntimeError(MULTIPASS_MESSAGE.format(name=name))
+                self._advances = 0
                 # Scalar variants seed each pixel with a number unique to it: it serves as
                 # the pixel's number (the block of the global sequence in unrandomised mode).
                 self._pixel = hashing.word(int(seed))
@@ -251,6 +264,7 @@ def make_sampler_class(name: str):
             super().advance()
             self._index = self._index + 1
             self._dim = 0
+            self._advances = getattr(self, "_advances", 0) + 1
 
         # -- look-up tables (the paper's section 5.2) -------------------------------
         def _base(self):
@@ -259,7 +273,9 @@ def make_sampler_class(name: str):
                 # gfsr's pixel_words always reads its own table; bound it all the same
                 self._check_table_bytes(self.table_bytes())
                 return None
-            if not self.config["table"]:
+            if not self.config["table"] or not jit:
+                # Scalar variants generate: a table gives the same samples by definition,
+                # and their per-pixel numbering (Mitsuba's seeds) has no bounded range.
                 return None
             n, cap = self.set_size(), self.capacity()
             key = (n, cap, self._pixels if self.scramble == "none" else 1)
@@ -366,6 +382,14 @@ def make_sampler_class(name: str):
 _REGISTERED: dict[str, dict[str, type]] = {}
 # Host look-up tables (and their device copies) shared by every sampler of a configuration.
 _TABLES: dict = {}
+
+
+def release_tables() -> None:
+    """Forget the look-up tables built so far (host and device copies); samplers that
+    still need one rebuild it on their next render."""
+    _TABLES.clear()
+    from ..sequences import gfsr
+    gfsr.release_tables()
 
 
 def sampler_class(name: str):

@@ -25,15 +25,19 @@ Two forms of every family, computed by the same code:
   for rendering), ``EXTENSIBLE`` (True for sequences, False for point sets that depend on
   n), ``check_count(n, **params) -> n`` (validates a per-pixel sample count, raising
   ValueError that names the parameter and the allowed values), and
-  ``pixel_words(j, pair, n, scramble, key, *, capacity=None, pixel=0, **params)
-  -> (w0, w1)``: the two 32-bit words (binary fractions) of dimension pair ``pair`` of
+  ``pixel_words(j, pair, n, scramble, key, *, capacity=None, pixel=0, pixels=1,
+  base=None, **params) -> (w0, w1)``: the two 32-bit words (binary fractions) of dimension pair ``pair`` of
   sample ``j`` of a pixel whose seed word is ``key``, in a pixel of ``n`` samples
   (``capacity`` >= n bounds the sample indices of sequences that a pixel may extend into,
   e.g. in progressive rendering; point sets have j < n). Pair 0 is the position in the
   pixel; later pairs must be decorrelated from it and from each other (each module
   documents how). ``j``, ``pair``, ``key`` and ``pixel`` are numpy uint32 arrays or Dr.Jit
   UInt32 arrays (``pair`` and ``pixel`` may also be Python ints); the result is of the
-  same kind. ``arrays.to_float32`` turns words into kernel floats in [0, 1).
+  same kind. ``arrays.to_float32`` turns words into kernel floats in [0, 1). ``pixels``
+  (a host int) is the number of pixels in the wavefront, for families whose unrandomised
+  form reads a table of the whole image (gfsr); ``base``, if given, replaces the
+  computation of the unscrambled base point words by a function of the index (a look-up
+  table of the family's ``base_words``, see ``base_table_length``).
 
   With ``scramble == "none"`` the result is deterministic and follows the paper: a
   *sequence* (sobol, gfsr, halton) gives pixel number ``pixel`` the next consecutive

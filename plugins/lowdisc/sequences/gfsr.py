@@ -444,12 +444,20 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
 # scrambling's extra variance reduction rests on (t, m, s)-net structure that GFSR lacks.
 DEFAULT_SCRAMBLE = "xor"
 EXTENSIBLE = True
-MAX_CAPACITY = 1 << 24  # points a pixel may index: the table then holds 2^25 words (128 MiB)
+MAX_CAPACITY = 1 << 18  # points a pixel may index (the randomised window table's size)
 
 _TABLES: dict[tuple[int, int, int, int], np.ndarray] = {}
-# Device copies for arrays.gather. Host tables are never evicted, so the data address in
-# its keys cannot be reused by another table.
+# Device copies for arrays.gather, keyed by the host table's data address: the two caches
+# are only ever cleared together (release_tables), so an address cannot be reused by
+# another table while its device copy is cached.
 _DEVICE_TABLES: dict = {}
+
+
+def release_tables() -> None:
+    """Forget the cached tables and their device copies (memory comes back once no kernel
+    argument refers to them)."""
+    _TABLES.clear()
+    _DEVICE_TABLES.clear()
 
 
 def table_words(count: int, trinomial=DEFAULT_TRINOMIAL, delay=None) -> np.ndarray:
@@ -483,7 +491,7 @@ index_bits = hashing.index_bits
 
 
 MAX_STREAM_WORDS = 1 << 28  # the unrandomised global stream's table: at most 1 GiB
-WINDOW_POINTS = 1 << 20     # randomised pixels read windows of the first 2^20 points (8 MiB)
+WINDOW_POINTS = 1 << 18     # randomised pixels read windows of the first 2^18 points (2 MiB)
 
 
 def kernel_table_words(n: int, scramble: str, capacity: int | None = None,
@@ -523,9 +531,6 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     if isinstance(cap, bool) or int(cap) != cap or not n <= cap <= MAX_CAPACITY:
         raise ValueError(f"capacity must be an integer in n..{MAX_CAPACITY} (n = {n}), got {capacity!r}")
     bits = index_bits(cap)
-    if (1 << bits) > WINDOW_POINTS:
-        raise ValueError(f"capacity must be at most {WINDOW_POINTS} points for randomised "
-                         f"gfsr (the window table), got {cap}")
     pair_word = hashing.word(pair, like=j)
     if scramble == "none":
         i = hashing.shuffle_low_bits(j, hashing.hash_words(pair_word, 0x6F5E), bits)

@@ -41,7 +41,8 @@ def load_light_scene(scene: str, spec: SamplerSpec, spp: int, size: int, strateg
                       width=size, height=size, light_sampling=strategy, **extra)
 
 
-def reference(scene: str, size: int, out_dir: Path) -> tuple[np.ndarray, str]:
+def reference(scene: str, size: int, out_dir: Path,
+              spp: int = REFERENCE_SPP) -> tuple[np.ndarray, str]:
     """(reference image, description): exact for the planes, else a cached render."""
     from ..mitsuba.scenes import plane_light_reference
     from .specs import spec
@@ -49,20 +50,21 @@ def reference(scene: str, size: int, out_dir: Path) -> tuple[np.ndarray, str]:
     if kind == "exact":
         loaded = load_light_scene(scene, spec("independent"), 1, size, "area")
         return plane_light_reference(loaded), "exact (Lambert's formula)"
-    path = Path(out_dir) / "references" / f"{scene}-{size}-hidden-independent{REFERENCE_SPP}.exr"
+    path = Path(out_dir) / "references" / f"{scene}-{size}-hidden-independent{spp}.exr"
     if not path.is_file():
         from .rendering import timed_render
-        loaded = load_light_scene(scene, spec("independent"), REFERENCE_SPP, size, "area")
+        loaded = load_light_scene(scene, spec("independent"), spp, size, "area")
         image, _ = timed_render(loaded, REFERENCE_SEED)
         images.write_exr(path, image)
     return (images.read_exr(path).astype(np.float64),
-            f"independent, {REFERENCE_SPP} spp, area sampling (light itself hidden)")
+            f"independent, {spp} spp, area sampling (light itself hidden)")
 
 
 def render_job(scene: str, spec: SamplerSpec, spp: int, strategy: str, *, seeds,
-               repeats: int, size: int, variant: str, out_dir: Path) -> list[dict]:
+               repeats: int, size: int, variant: str, out_dir: Path,
+               reference_spp: int = REFERENCE_SPP) -> list[dict]:
     from .rendering import render_and_score
-    ref, ref_kind = reference(scene, size, out_dir)
+    ref, ref_kind = reference(scene, size, out_dir, reference_spp)
     rows = render_and_score(lambda: load_light_scene(scene, spec, spp, size, strategy),
                             {"rmse": ref}, seeds=seeds, repeats=repeats, out_dir=out_dir,
                             name=f"{scene}-{size}-{strategy}-{spec.label}-{spp}spp")

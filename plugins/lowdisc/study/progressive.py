@@ -123,6 +123,7 @@ def adaptive_job(scene: str, spec: SamplerSpec, *, size: int, uniform_spp, targe
                    "rounds": len(res.rounds), "replicates": replicates}
             if mode == "adaptive" and seed == seeds[0] and target == min(targets):
                 name = f"{scene}-{spec.label}-target{target}"
+                (Path(out_dir) / "plots").mkdir(parents=True, exist_ok=True)
                 np.save(Path(out_dir) / "plots" / f"counts-{name}.npy", res.counts)
                 _count_map(Path(out_dir) / "plots" / f"counts-{name}.png", res.counts,
                            f"{scene}, {spec.label}: samples per pixel (target {target})")

@@ -70,7 +70,8 @@ def _pattern_tables(doc, config, rows, out_dir):
     doc.heading("The 2D study: the paper's Tables 1-5 again")
     doc.para(f"Both patterns at {config.size}x{config.size} pixels, rendered in Mitsuba "
              f"(`{variant}`, emission only, box filter), {len(config.seeds)} seed(s) per "
-             f"configuration; times are the median of {config.repeats} warm renders. "
+             f"configuration; times are the median of "
+             f"{max(len(config.seeds), config.repeats)} warm renders. "
              "Rows `*-none` are the paper's unrandomised sequences; `independent` stands for "
              "rand(), `stratified` for jittered sampling; rows without a suffix are our "
              "randomised defaults. `rendered` is the count the sampler actually used "
@@ -213,16 +214,41 @@ def conclusions_2d(summary, ps, spp):
             out.append(f"**Lowest error ({pattern}, {spp} spp, exact reference).** The paper "
                        f"found Sobol and GFSR best; here the two best of the six are {best}: "
                        f"the claim {'holds' if holds else 'does not hold'}.")
+    for pattern in patterns:
+        n = min((k[2] for k in summary if k[0] == pattern and k[2] >= 16), default=None)
+        if n is None:
+            continue
+        lo = {s: summary.get((pattern, s, n)) for s in paper_labels}
+        regular = [s for s in ("lattice-none", "hammersley-none") if lo.get(s)]
+        if regular and lo.get("stratified"):
+            worse = [s for s in regular if lo[s]["rmse"] > lo["stratified"]["rmse"]]
+            out.append(f"**Regular sets ({pattern}, {n} spp).** The paper found good lattice "
+                       "points and Hammersley's small discrepancy did not pay off at image "
+                       f"synthesis counts. Here, unrandomised, {len(worse)} of {len(regular)} "
+                       "have a larger error than jittered sampling"
+                       + (f" ({', '.join(names[s] for s in worse)})" if worse else "")
+                       + ": the claim " + ("holds" if len(worse) == len(regular) else
+                                           "holds in part" if worse else "does not hold")
+                       + ".")
     if ps:
         vals = [(ps[(s, spp)]["paper_discrepancy"], s) for s in paper_labels
                 if (s, spp) in ps]
-        if vals:
+        if len(vals) >= 2:
             order = [s for _, s in sorted(vals)]
             holds = set(order[:2]) == {"sobol-none", "gfsr-none"}
             out.append(f"**Lowest discrepancy.** By the paper's estimator the two lowest are "
                        f"{names[order[0]]} and {names[order[1]]}: the paper's Sobol-and-GFSR "
                        f"finding {'holds' if holds else 'does not hold'}.")
     return out
+
+
+def _error_at_time(curve: np.ndarray, budget: float) -> float:
+    """Error a sampler reaches within ``budget`` seconds: the best error of its
+    configurations that fit, interpolated log-log between them (a curve's points sorted
+    by time, as render time is not always monotonic in spp at small counts)."""
+    c = curve[np.argsort(curve[:, 1])]
+    best = np.minimum.accumulate(c[:, 2])
+    return float(np.exp(np.interp(np.log(budget), np.log(c[:, 1]), np.log(best))))
 
 
 def _curves(doc, config, rows, out_dir):
@@ -240,8 +266,12 @@ def _curves(doc, config, rows, out_dir):
     for ax, pattern in zip(axes[0], patterns):
         curves = {}
         for s in labels:
-            pts = sorted((n, v["time"], v["rmse"]) for (p, ss, n), v in summary.items()
-                         if p == pattern and ss == s)
+            # the count actually rendered (Mitsuba's built-ins round it), one point each
+            byn = {}
+            for (p, ss, n), v in summary.items():
+                if p == pattern and ss == s:
+                    byn.setdefault(v["rendered"], (v["rendered"], v["time"], v["rmse"]))
+            pts = sorted(byn.values())
             if len(pts) >= 2:
                 curves[s] = np.array(pts, dtype=float)
         for s, c in curves.items():
@@ -263,9 +293,7 @@ def _curves(doc, config, rows, out_dir):
                 budgets = np.geomspace(lo, hi, 3)
                 rows_b = []
                 for b in budgets:
-                    errs = {s: float(np.exp(np.interp(np.log(b), np.log(c[:, 1]),
-                                                      np.log(c[:, 2]))))
-                            for s, c in curves.items()}
+                    errs = {s: _error_at_time(c, b) for s, c in curves.items()}
                     win = min(errs, key=errs.get)
                     rows_b.append([f"{b:.3g}"] + [_fmt(errs[s], 3) for s in curves] + [win])
                 budgets_tables.append((pattern, list(curves), rows_b))
@@ -301,8 +329,9 @@ def _image_grid(doc, config, rows, out_dir):
     for pattern in sorted({r["pattern"] for r in chosen}):
         exact = pattern_part.exact_reference(pattern, config.size)
         entries = []
+        rank = {x: i for i, x in enumerate(config.samplers)}
         for r in sorted((r for r in chosen if r["pattern"] == pattern),
-                        key=lambda r: _order([r["sampler"]], config)[0]):
+                        key=lambda r: rank.get(r["sampler"], 999)):
             img = images.read_exr(Path(out_dir) / r["image"])
             stem = Path(r["image"]).stem
             images.write_png(Path(out_dir) / "previews" / f"{stem}.png", img)
@@ -381,10 +410,12 @@ def _lights(doc, config, rows, out_dir):
                 a = summary.get((scene, "area", s, n))
                 b = summary.get((scene, "solid_angle", s, n))
                 if a and b and s == labels[0]:
+                    ratio = a["rmse"] / b["rmse"]
+                    how = (f"{ratio:.2f}x lower error than" if ratio >= 1 else
+                           f"{1 / ratio:.2f}x higher error than")
                     findings.append(
-                        f"**{scene}, {n} spp, `{s}`:** solid-angle sampling gives "
-                        f"{a['rmse'] / b['rmse']:.2f}x lower error than area sampling "
-                        f"at {b['time'] / a['time']:.2f}x the time.")
+                        f"**{scene}, {n} spp, `{s}`:** solid-angle sampling gives {how} "
+                        f"area sampling at {b['time'] / a['time']:.2f}x the time.")
         fig.tight_layout()
         path = Path(out_dir) / "plots" / "lights_error_vs_time.png"
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -422,15 +453,35 @@ def _lights(doc, config, rows, out_dir):
                             f"{r['star_discrepancy_u']:.4f}, coincident directions "
                             f"{r['coincident_pairs']}" for r in rs)
             doc.figure(rs[0]["figure"], f"{name}: {cap}")
-        coincide = sum(r["coincident_pairs"] for r in sph if r["sampler"] != "random")
-        findings.append(f"**No two samples coincide (section 5.1):** over every "
-                        f"low-discrepancy sequence at N = 256 and 1024, {coincide} coincident "
-                        "directions (Arvo's map is a bijection, so distinct points stay "
-                        "distinct).")
+        ld = [r for r in sph if r["sampler"] not in ("random", "jittered")]
+        coincide = sum(r["coincident_pairs"] for r in ld)
+        counts = sorted({r["n"] for r in ld})
+        findings.append(f"**Do samples coincide (section 5.1)?** Over every low-discrepancy "
+                        f"sequence at N = {', '.join(map(str, counts))}: {coincide} coincident "
+                        "directions" + (" (Arvo's map is a bijection, so distinct points stay "
+                                        "distinct): the paper's claim holds." if coincide == 0
+                                        else ": the paper's claim does not hold."))
     return findings
 
 
 # -- progressive, adaptive, tables ------------------------------------------------------
+
+def _time_to_error(points, target: float):
+    """Time at which a (time, error) curve first reaches ``target`` (log-log
+    interpolation between its configurations), or None if it never does."""
+    pts = sorted(points)
+    t = np.array([p[0] for p in pts])
+    e = np.minimum.accumulate(np.array([p[1] for p in pts]))
+    hit = np.nonzero(e <= target)[0]
+    if not hit.size:
+        return None
+    k = hit[0]
+    if k == 0:
+        return float(t[0])
+    # between k-1 (above target) and k (at or below): interpolate log e against log t
+    f = (np.log(e[k - 1]) - np.log(target)) / (np.log(e[k - 1]) - np.log(e[k]))
+    return float(np.exp(np.log(t[k - 1]) + f * (np.log(t[k]) - np.log(t[k - 1]))))
+
 
 def _adaptive(doc, config, rows, out_dir):
     findings = []
@@ -458,11 +509,20 @@ def _adaptive(doc, config, rows, out_dir):
                   "means every round filled every stratum exactly once.")
         perfect = [s for s in labels if all(r["max_stratum_deviation"] == 0 for r in f12
                                              if r["sampler"] == s)]
-        findings.append(f"**Extending keeps the strata (Fig. 12):** rounds of 16 fill every "
-                        f"4x4 stratum exactly once per round for {', '.join(perfect) or 'none'}; "
-                        "point sets read in table order do not (their early rounds crowd a "
-                        "strip), which is why the paper found them unsuited to adaptive "
-                        "sampling. No sampler repeated a point.")
+        point_sets = [s for s in labels if s.split("-")[0] in ("lattice", "hammersley")]
+        poor = [s for s in point_sets if s not in perfect]
+        repeats = [s for s in labels if any(r["distinct_points"] < r["points"]
+                                            for r in f12 if r["sampler"] == s
+                                            and r["round"] == max(rounds))]
+        text = (f"**Extending keeps the strata (Fig. 12):** rounds of 16 fill every 4x4 "
+                f"stratum exactly once per round for {', '.join(perfect) or 'no sampler'}")
+        if poor:
+            text += (f"; the point sets read in table order ({', '.join(poor)}) do not: "
+                     "their early rounds crowd part of the pixel, which is why the paper "
+                     "found them unsuited to adaptive sampling")
+        text += (". No sampler repeated a point." if not repeats else
+                 f". Repeated points: {', '.join(repeats)}.")
+        findings.append(text)
     if ad:
         import matplotlib
         matplotlib.use("Agg")
@@ -471,12 +531,14 @@ def _adaptive(doc, config, rows, out_dir):
         fig, axes = plt.subplots(1, len(scenes), figsize=(5.5 * len(scenes), 4.3), squeeze=False)
         for ax, scene in zip(axes[0], scenes):
             table = []
+            curves = {}
             for s in dict.fromkeys(r["sampler"] for r in ad if r["scene"] == scene):
                 for mode in ("uniform", "adaptive"):
                     g = _group([r for r in ad if r["scene"] == scene and r["sampler"] == s
                                 and r["mode"] == mode], "target", "max_spp")
                     pts = []
-                    for (target, cap), rs in sorted(g.items(), key=lambda kv: str(kv[0])):
+                    for (target, cap), rs in sorted(g.items(),
+                                                    key=lambda kv: (kv[0][0] or 0, kv[0][1])):
                         t = float(np.median([r["time_s"] for r in rs]))
                         e = float(np.mean([r["rmse"] for r in rs]))
                         b = float(np.mean([r["mean_error"] for r in rs]))
@@ -487,6 +549,7 @@ def _adaptive(doc, config, rows, out_dir):
                                       f"{spp:.1f}", f"{t:.3f}", f"{e:.4g}",
                                       f"{b:+.2g} ± {bse:.1g}"])
                     if pts:
+                        curves[(s, mode)] = list(pts)
                         pts = np.array(sorted(pts))
                         ax.loglog(pts[:, 0], pts[:, 1], "o-" if mode == "adaptive" else "x--",
                                   ms=3, label=f"{s} {mode}")
@@ -501,6 +564,19 @@ def _adaptive(doc, config, rows, out_dir):
             ax.set_ylabel("RMSE vs exact")
             ax.grid(True, which="both", alpha=0.3)
             ax.legend(fontsize=7)
+            # Time to reach a target error over the image, adaptive against uniform.
+            errs = [e for c in curves.values() for _, e in c]
+            if errs:
+                targets = np.geomspace(max(errs) / 1.5, min(errs) * 1.2, 3)
+                trows = []
+                for target in targets:
+                    cells = [f"{target:.3g}"]
+                    for key in curves:
+                        t = _time_to_error(curves[key], target)
+                        cells.append("not reached" if t is None else f"{t:.3f}")
+                    trows.append(cells)
+                doc.table(["target RMSE"] + [f"{k[0]} {k[1]} s" for k in curves], trows,
+                          f"{scene}: time to reach a target RMSE over the image.")
             maps = [r for r in ad if r["scene"] == scene and r.get("count_map")]
             for r in maps:
                 doc.figure(r["count_map"], f"{scene}, {r['sampler']}: samples per pixel, "
@@ -510,12 +586,15 @@ def _adaptive(doc, config, rows, out_dir):
         plt.close(fig)
         doc.figure("plots/adaptive_error_vs_time.png", "Error against time, adaptive (solid) "
                    "and uniform progressive (dashed).")
-        worst = max(ad, key=lambda r: abs(r["mean_error"]) / max(r["mean_error_se"], 1e-30))
-        findings.append(f"**Adaptive sampling's bias:** the largest mean signed error over "
-                        f"all runs is {worst['mean_error']:+.2g} (standard error "
-                        f"{worst['mean_error_se']:.1g}, {worst['scene']}, {worst['sampler']}, "
-                        f"{worst['mode']}); stopping on an estimated error is biased in "
-                        "principle, and this is the size measured.")
+        adaptive = [r for r in ad if r["mode"] == "adaptive"]
+        if adaptive:
+            worst = max(adaptive, key=lambda r: abs(r["mean_error"]))
+            z = abs(worst["mean_error"]) / max(worst["mean_error_se"], 1e-30)
+            findings.append(
+                f"**Adaptive sampling's bias:** the largest image-mean signed error of an "
+                f"adaptive run is {worst['mean_error']:+.2g} ({z:.1f} standard errors; "
+                f"{worst['scene']}, {worst['sampler']}, target {worst['target']}). Stopping "
+                "on an estimated error is biased in principle; this is the size measured.")
     return findings
 
 
@@ -551,14 +630,17 @@ def _tables(doc, config, rows, out_dir):
     same = all(r["images_identical"] for r in tr if r["images_identical"] is not None)
     if not ratios:
         return []
-    return [f"**Look-up tables (section 5.2):** reading base points from a table takes "
+    med = float(np.median(ratios))
+    verdict = ("tables pay off in this JIT renderer" if med < 0.95 else
+               "tables cost time here" if med > 1.05 else
+               "a table neither pays off nor costs: generation is a few integer operations "
+               "fused into the kernel, about what a gather costs")
+    return [f"**Look-up tables (section 5.2):** reading the base points from a table takes "
             f"{min(ratios):.2f}x to {max(ratios):.2f}x the time of generating them in the "
-            "kernel (median over configurations "
-            f"{float(np.median(ratios)):.2f}x); the images are "
-            f"{'bit-identical' if same else 'NOT identical'}. In a JIT renderer generation is "
-            "a few fused integer operations, so a table pays off only where generation is "
-            "sequential (GFSR) — the reverse of the paper's 1997 finding for Sobol-like "
-            "sequences would need a ratio below 1."]
+            f"kernel (median {med:.2f}x over configurations): {verdict}. The images are "
+            f"{'bit-identical' if same else 'NOT identical'}. The paper's 1997 table sped "
+            "GFSR up; ours has no table-free kernel form to compare (each GFSR word depends "
+            "on the words before it)."]
 
 
 # -- the report -----------------------------------------------------------------------

@@ -87,6 +87,7 @@ class StudyConfig:
     light_size: int = 64
     light_spp: tuple = (16, 64)
     light_samplers: tuple = ("sobol", "halton", "independent", "stratified")
+    light_reference_spp: int = 4096         # the Cornell boxes' high-count reference
     generation_lanes: int = 1 << 20
     fig12_samplers: tuple = ("sobol", "sobol-none", "gfsr", "halton", "lattice", "hammersley")
     adaptive_scenes: tuple = ("zoneplate", "plane_large_triangle")
@@ -110,7 +111,7 @@ class StudyConfig:
     def full(cls) -> "StudyConfig":
         return cls("full", size=512, spp=(16, 64, 256), seeds=(0, 1, 2, 3, 4), repeats=5,
                    curve_spp=(4, 8, 16, 32, 64, 128, 256, 512, 1024), discrepancy_pixels=64,
-                   light_size=256, light_spp=(4, 16, 64, 256),
+                   light_size=256, light_spp=(4, 16, 64, 256), light_reference_spp=16384,
                    light_samplers=("sobol", "gfsr", "halton", "sobol-none", "independent",
                                    "stratified", "ldsampler"),
                    generation_lanes=1 << 24, adaptive_size=256,

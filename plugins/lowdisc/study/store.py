@@ -77,15 +77,21 @@ class ResultStore:
     def get(self, jid: str) -> list[dict]:
         return json.loads(self.row_path(jid).read_text())
 
-    def all_rows(self) -> list[dict]:
+    def all_rows(self, jobs=None) -> list[dict]:
+        """Rows of every finished job, or of the finished ones among ``jobs`` (ids)."""
         rows = []
-        for path in sorted(self.rows_dir.glob("*.json")):
+        if jobs is None:
+            paths = sorted(self.rows_dir.glob("*.json"))
+        else:
+            paths = [self.row_path(j) for j in jobs if self.done(j)]
+        for path in paths:
             rows.extend(json.loads(path.read_text()))
         return rows
 
-    def collect(self, name: str = "results") -> list[dict]:
-        """Write results.json and results.csv from every finished row; return the rows."""
-        rows = self.all_rows()
+    def collect(self, name: str = "results", jobs=None) -> list[dict]:
+        """Write results.json and results.csv from the finished rows (of ``jobs`` if
+        given: a directory may also hold rows of other configurations); return them."""
+        rows = self.all_rows(jobs)
         atomic_write_text(self.root / f"{name}.json", json.dumps(rows, indent=1, default=float))
         fields: list[str] = []
         for row in rows:

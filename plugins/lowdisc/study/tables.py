@@ -18,10 +18,12 @@ def table_job(pattern: str, spec: SamplerSpec, spp: int, *, size: int, repeats: 
               variant: str) -> list[dict]:
     from ..mitsuba.scenes import load_scene
     from .rendering import timed_render
+    from ..mitsuba import samplers
     modes = (True,) if spec.type == "gfsr" else (False, True)
     scenes = {}
     for table in modes:
-        props = {**spec.props_dict, "table": table}
+        # Unrandomised sequences need a block per pixel (512 MiB at 512x512, 256 spp).
+        props = {**spec.props_dict, "table": table, "table_max_mb": 2048.0}
         scenes[table] = load_scene(pattern, sampler=spec.type, spp=spp, sampler_props=props,
                                    width=size, height=size)
     warm, times, images = {}, {t: [] for t in modes}, {}
@@ -34,10 +36,13 @@ def table_job(pattern: str, spec: SamplerSpec, spp: int, *, size: int, repeats: 
     identical = bool(np.array_equal(np.array(images[True]), np.array(images[False]))) \
         if False in images else None
     median = {t: float(np.median(v)) for t, v in times.items()}
+    nbytes = int(sampler.table_bytes())
+    del scenes, sampler
+    samplers.release_tables()   # tables live as long as a study would keep them otherwise
     return [{"part": "tables", "pattern": pattern, "sampler": spec.label, "type": spec.type,
              "scramble": spec.scramble, "spp": int(spp), "variant": variant,
              "width": size, "height": size, "repeats": repeats,
              "time_generated_s": median.get(False), "time_table_s": median[True],
              "table_over_generated": (median[True] / median[False]) if False in median else None,
-             "table_bytes": int(sampler.table_bytes()),
+             "table_bytes": nbytes,
              "images_identical": identical}]
