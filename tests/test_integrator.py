@@ -3,6 +3,7 @@ against Mitsuba's own direct integrator."""
 
 import numpy as np
 import pytest
+from conftest import exception_messages
 
 mi = pytest.importorskip("mitsuba")
 
@@ -79,10 +80,7 @@ def test_unsupported_emitter_is_a_clear_error():
                           "env": {"type": "constant"}, "s": {"type": "sphere"}})
     with pytest.raises(Exception) as info:
         mi.render(scene)
-    chain, e = [], info.value
-    while e is not None:
-        chain.append(str(e))
-        e = e.__cause__ or e.__context__
+    chain = exception_messages(info.value)
     assert any("light_sampling='area'" in c for c in chain), chain
 
 

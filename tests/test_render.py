@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import use_variant
 
 mi = pytest.importorskip("mitsuba")
 
@@ -11,11 +12,7 @@ from lowdisc.metrics import image_error, nets  # noqa: E402
 
 @pytest.fixture(scope="module", autouse=True)
 def mono():
-    from lowdisc import variants
-    try:
-        variants.set_variant("llvm_ad_mono")
-    except variants.VariantError as err:
-        pytest.skip(str(err))
+    use_variant("llvm_ad_mono")
 
 
 def zoneplate(sampler="sobol", spp=16, size=32, **props):

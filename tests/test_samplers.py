@@ -7,6 +7,7 @@ as Mitsuba's own src/samplers/tests/utils.py does. Render tests use tiny scenes.
 
 import numpy as np
 import pytest
+from conftest import exception_messages, use_variant
 
 from lowdisc import sequences
 from lowdisc.metrics import nets
@@ -22,11 +23,7 @@ NET_TYPES = ("sobol", "hammersley")
 
 @pytest.fixture(scope="module", autouse=True)
 def llvm_variant():
-    from lowdisc import variants
-    try:
-        variants.set_variant("llvm_ad_rgb")
-    except variants.VariantError as err:
-        pytest.skip(str(err))
+    use_variant("llvm_ad_rgb")
 
 
 def load(kind, **props):
@@ -233,10 +230,7 @@ def test_multipass_render_is_refused_not_wrong():
     scene = furnace_scene("sobol", 16, samples_per_pass=4)
     with pytest.raises(Exception) as info:
         mi.render(scene)
-    chain, e = [], info.value
-    while e is not None:
-        chain.append(str(e))
-        e = e.__cause__ or e.__context__
+    chain = exception_messages(info.value)
     assert any("several passes" in c for c in chain), chain
 
 

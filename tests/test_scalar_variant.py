@@ -4,6 +4,7 @@ multi-pass rendering there too."""
 
 import numpy as np
 import pytest
+from conftest import exception_messages
 
 mi = pytest.importorskip("mitsuba")
 
@@ -43,8 +44,5 @@ def test_scalar_and_llvm_images_agree_statistically(sampler):
 def test_scalar_multipass_is_refused():
     with pytest.raises(Exception) as info:
         render("scalar_rgb", "lattice", 0, type="path", max_depth=1, samples_per_pass=4)
-    chain, e = [], info.value
-    while e is not None:
-        chain.append(str(e))
-        e = e.__cause__ or e.__context__
+    chain = exception_messages(info.value)
     assert any("several passes" in c for c in chain), chain

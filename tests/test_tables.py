@@ -3,6 +3,7 @@ gives exactly the samples it generates on the fly, and its memory is bounded."""
 
 import numpy as np
 import pytest
+from conftest import use_variant
 
 mi = pytest.importorskip("mitsuba")
 
@@ -11,11 +12,7 @@ from lowdisc import sequences  # noqa: E402
 
 @pytest.fixture(scope="module", autouse=True)
 def rgb():
-    from lowdisc import variants
-    try:
-        variants.set_variant("llvm_ad_rgb")
-    except variants.VariantError as err:
-        pytest.skip(str(err))
+    use_variant("llvm_ad_rgb")
 
 
 def samples(kind, table, scramble, spp=16, pixels=8, pairs=3):

@@ -23,10 +23,4 @@ def register(variant: str | None = None) -> None:
         raise RuntimeError("lowdisc.register(): no Mitsuba variant is active; call "
                            "mi.set_variant(...) first or pass variant=")
     for name in _PLUGIN_MODULES:
-        try:
-            module = importlib.import_module(f"{__name__}.{name}")
-        except ModuleNotFoundError as err:
-            if err.name != f"{__name__}.{name}":
-                raise
-            continue
-        module.register()
+        importlib.import_module(f"{__name__}.{name}").register()

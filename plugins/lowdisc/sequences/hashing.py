@@ -85,12 +85,12 @@ def prefix_permutation(x, seed):
 
 def nested_uniform_scramble(x, seed):
     """Owen-style nested uniform scramble of 32-bit binary fractions (see module doc)."""
-    return arrays.brev(prefix_permutation(arrays.brev(x), mix32(seed)))
+    return arrays.brev(prefix_permutation(arrays.brev(x), mix32(word(seed, like=x))))
 
 
 def digital_shift(x, seed):
     """Random digital shift in base 2: XOR with a word drawn from ``seed``."""
-    return x ^ mix32(seed)
+    return x ^ mix32(word(seed, like=x))
 
 
 def index_bits(n: int) -> int:

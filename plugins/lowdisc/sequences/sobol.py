@@ -89,8 +89,8 @@ def words(index, dim: int, bits: int = BITS):
     return x
 
 
-def block_words(n: int, dims, start: int = 0) -> np.ndarray:
-    """Words of points start .. start+n-1 (numpy, shape (n, len(dims))), generated fast.
+def block_columns(n: int, dims, start: int = 0) -> list[np.ndarray]:
+    """Words of points start .. start+n-1, one contiguous uint32 array per dimension.
 
     Uses x(i + 2^k) = x(i) ^ V[k] for i < 2^k, and x(s + i) = x(s) ^ x(i) when s is a
     multiple of a power of two above n; any other start falls back to random access.
@@ -100,25 +100,30 @@ def block_words(n: int, dims, start: int = 0) -> np.ndarray:
         _check_dim(d)
     if n < 0 or start < 0 or start + n > 1 << BITS:
         raise ValueError(f"need 0 <= start, 0 <= n and start + n <= 2^32; got start={start}, n={n}")
-    out = np.empty((n, len(dims)), dtype=np.uint32)
     if n == 0:
-        return out
+        return [np.empty(0, dtype=np.uint32) for _ in dims]
     m = max(0, (n - 1).bit_length())
     if start % (1 << m):
         idx = np.arange(start, start + n, dtype=np.uint64).astype(np.uint32)
-        for c, d in enumerate(dims):
-            out[:, c] = words(idx, d)
-        return out
+        return [words(idx, d) for d in dims]
     v = direction_numbers(max(dims) + 1)
-    col = np.empty(1 << m, dtype=np.uint32)
-    for c, d in enumerate(dims):
+    out = []
+    for d in dims:
+        col = np.empty(1 << m, dtype=np.uint32)
         col[0] = 0
         for k in range(m):
-            col[1 << k: 2 << k] = col[: 1 << k] ^ v[d, k]
+            np.bitwise_xor(col[: 1 << k], v[d, k], out=col[1 << k: 2 << k])
         if start:
             col ^= words(np.array([start], dtype=np.uint32), d)[0]
-        out[:, c] = col[:n]
+        out.append(col[:n])
     return out
+
+
+def block_words(n: int, dims, start: int = 0) -> np.ndarray:
+    """Words of points start .. start+n-1 (numpy, shape (n, len(dims))), generated fast."""
+    dims = list(dims)
+    cols = block_columns(n, dims, start)
+    return np.stack(cols, axis=1) if cols else np.empty((n, 0), dtype=np.uint32)
 
 
 def scramble_words(x, dim: int, scramble: str, seed):
@@ -153,19 +158,21 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
     if not 1 <= dim <= MAX_DIM:
         raise ValueError(f"dim must be in 1..{MAX_DIM}, got {dim}")
     if order == "natural" and not shuffle:
-        w = block_words(n, range(dim), start)
+        cols = block_columns(n, range(dim), start)
     else:
         idx = np.arange(start, start + n, dtype=np.uint64).astype(np.uint32)
         if order == "gray":
             idx = gray(idx)
         if shuffle:
             idx = shuffle_index(idx, seed)
-        w = np.stack([words(idx, d) for d in range(dim)], axis=1) if n else \
-            np.empty((0, dim), dtype=np.uint32)
-    if scramble != "none":
-        for d in range(dim):
-            w[:, d] = scramble_words(w[:, d], d, scramble, seed)
-    return arrays.to_float64(w)
+        cols = [words(idx, d) for d in range(dim)]
+    out = np.empty((n, dim), dtype=np.float64)
+    for d, col in enumerate(cols):
+        if scramble != "none":
+            col = scramble_words(col, d, scramble, seed)
+        # straight into the float64 result: one pass, no intermediate (n, dim) copy
+        np.multiply(col, 2.0 ** -32, out=out[:, d], casting="unsafe")
+    return out
 
 
 # --- the per-pixel form used by the Mitsuba sampler (contract in sequences/__init__.py) ---
