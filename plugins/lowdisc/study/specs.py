@@ -80,7 +80,8 @@ class StudyConfig:
     samplers: tuple = tuple(s.label for s in ALL)
     curve_spp: tuple = (4, 16, 64, 256)    # error against time
     curve_samplers: tuple = ("sobol", "gfsr", "lattice", "hammersley", "halton",
-                             "independent", "stratified", "multijitter", "ldsampler")
+                             "independent", "stratified", "multijitter", "orthogonal",
+                             "ldsampler")
     discrepancy_pixels: int = 16
     light_scenes: tuple = ("plane_large_triangle", "plane_tiny_triangle", "cornell_triangle",
                            "cornell_box")
