@@ -10,7 +10,7 @@ other built-ins ``multijitter``, ``orthogonal`` and ``ldsampler``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 
 @dataclass(frozen=True)
@@ -102,7 +102,6 @@ class StudyConfig:
                              "gfsr")
     table_spp: tuple = (16, 64, 256)
     parts: tuple = ("patterns", "curves", "lights", "adaptive", "tables")
-    extra: dict = field(default_factory=dict)
 
     @classmethod
     def quick(cls) -> "StudyConfig":
