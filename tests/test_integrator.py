@@ -111,3 +111,22 @@ def test_area_mode_weights_delta_lights_fully():
     b = np.array([np.mean(np.array(mi.render(scene, integrator=theirs, seed=s))) for s in range(4)])
     se = np.sqrt(a.var(ddof=1) / 4 + b.var(ddof=1) / 4)
     assert abs(a.mean() - b.mean()) < 4 * se + 1e-3 * b.mean(), (a.mean(), b.mean())
+
+
+def test_seed_change_reuses_the_kernel_in_light_scenes():
+    """Renders that differ only in seed compile nothing new, also through lowdisc_direct
+    (its light arrays are kept while the scene does not change) and unrandomised Sobol."""
+    import drjit as dr
+    for strategy, props in (("solid_angle", {}), ("solid_angle", {"scramble": "none"}),
+                            ("area", {})):
+        from lowdisc.mitsuba.scenes import load_scene
+        load("plane_large_triangle", "mono")
+        sc = load_scene("plane_large_triangle", sampler="sobol", spp=4, width=8, height=8,
+                        light_sampling=strategy, sampler_props=props)
+        mi.render(sc, seed=100)
+        with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+            dr.kernel_history()
+            for s in range(3):
+                dr.eval(mi.render(sc, seed=s))
+            fresh = [k for k in dr.kernel_history() if not k.get("cache_hit", True)]
+        assert not fresh, (strategy, props, len(fresh))

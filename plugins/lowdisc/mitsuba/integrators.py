@@ -153,10 +153,16 @@ def make_integrator_class():
             self.hide_emitters = bool(props.get("hide_emitters", False))
 
         def _device_lights(self, scene):
-            """Device arrays of the scene's light primitives, read afresh at every render
-            (a render traces ``sample`` once), so lights moved through mi.traverse are
-            followed. The arrays are kernel inputs, not literals: no recompilation."""
+            """Device arrays of the scene's light primitives. The geometry is read again at
+            every render (a render traces ``sample`` once), so lights moved through
+            mi.traverse are followed, but the device arrays are rebuilt only when it
+            changed: fresh tiny arrays land at other alignments, which Dr.Jit writes into
+            the kernel, so rebuilding them every render recompiled the kernel every render."""
             host = extract_light_primitives(scene)
+            cached = getattr(self, "_lights_cache", None)
+            if cached is not None and cached[0].keys() == host.keys() and all(
+                    np.array_equal(cached[0][k], host[k]) for k in host):
+                return cached[1]
             dev = {"kind": mi.UInt32(host["kind"].astype(np.uint32)),
                    "prim": mi.UInt32(host["prim"].astype(np.uint32)),
                    "first": mi.Int32(host["first_of_id"].astype(np.int32)),
@@ -167,6 +173,7 @@ def make_integrator_class():
             for name in ("p0", "e1", "e2", "normal"):
                 a = host[name].astype(np.float32)
                 dev[name] = [mi.Float(a[:, k]) for k in range(3)]
+            self._lights_cache = (host, dev)
             return dev
 
         @staticmethod

@@ -235,7 +235,9 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
     if scramble == "none":
-        pk = hashing.hash_words(pair, 0xD1CE)
+        # keyed by the pair alone; a word of j's kind (a numpy key would be converted to a
+        # fresh one-element device array, a new kernel input, at every render)
+        pk = hashing.hash_words(hashing.word(pair, like=j), 0xD1CE)
         i = hashing.shuffle_low_bits(j, pk, bits)
         if not (isinstance(pair, int) and pair != 0):
             i = j if isinstance(pair, int) else arrays.select(pair == 0, j, i)
