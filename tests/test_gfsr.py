@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import jit_types
 from scipy import stats
 
 from lowdisc import sequences
@@ -358,7 +359,7 @@ def test_randomised_pairs_and_pixels_differ(scramble):
 
 
 def test_numpy_and_drjit_give_identical_words():
-    from drjit.llvm import UInt32
+    UInt32 = jit_types().UInt32
     rng = np.random.default_rng(2)
     m = 2000
     key = rng.integers(0, 2**32, m, dtype=np.uint64).astype(np.uint32)

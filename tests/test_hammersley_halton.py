@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import jit_types
 from scipy import stats
 
 from lowdisc.sequences import arrays, halton, hammersley, points, radical_inverse as ri
@@ -101,7 +102,7 @@ def test_words_equal_exact_fractions(base):
     assert got.dtype == np.uint32
     assert np.array_equal(got.astype(np.uint64), want)
     # Dr.Jit runs the digit-by-digit loop with multiply-high divisions
-    from drjit.llvm import UInt32
+    UInt32 = jit_types().UInt32
     jit = ri.radical_inverse_words(UInt32(np.array(idx, dtype=np.uint64).astype(np.uint32)), base)
     assert np.array_equal(np.array(jit, dtype=np.uint64), want)
 
@@ -250,7 +251,7 @@ def test_scrambled_strata_survive_at_float_resolution(scramble, base):
 
 def test_numpy_and_drjit_words_are_identical():
     import drjit as dr
-    from drjit.llvm import UInt32
+    UInt32 = jit_types().UInt32
     rng = np.random.default_rng(7)
     idx = rng.integers(0, TWO32, 3000, dtype=np.uint64).astype(np.uint32)
     idx[:4] = [0, TWO32 - 1, 3 ** 20 - 1, 1]
@@ -636,7 +637,7 @@ def test_pixel_runtime_pair_array_equals_python_pair(family):
 @pytest.mark.parametrize("family", FAMILIES, ids=["hammersley", "halton"])
 def test_pixel_words_numpy_and_drjit_are_identical(family):
     import drjit as dr
-    from drjit.llvm import UInt32
+    UInt32 = jit_types().UInt32
     rng = np.random.default_rng(9)
     for n in (16, 12):  # 12: Hammersley's permute_index walks cycles in a dr.while_loop
         j = np.tile(np.arange(n, dtype=np.uint32), 6)

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import jit_types
 
 from lowdisc.sequences import hashing
 
@@ -79,7 +80,7 @@ def test_permute_index_is_a_bijection_of_0_to_n(n):
 
 def test_permute_index_numpy_equals_drjit():
     pytest.importorskip("drjit")
-    from drjit.llvm import UInt32
+    UInt32 = jit_types().UInt32
     for n in (64, 100):
         j = np.arange(n, dtype=np.uint32)
         key = words(n)

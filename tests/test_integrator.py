@@ -3,7 +3,7 @@ against Mitsuba's own direct integrator."""
 
 import numpy as np
 import pytest
-from conftest import exception_messages
+from conftest import exception_messages, jit_variant
 
 mi = pytest.importorskip("mitsuba")
 
@@ -11,7 +11,7 @@ mi = pytest.importorskip("mitsuba")
 def load(scene, colour, **params):
     from lowdisc import variants
     try:
-        variants.set_variant(f"llvm_ad_{colour}")
+        variants.set_variant(jit_variant(colour))
     except variants.VariantError as err:
         pytest.skip(str(err))
     from lowdisc.mitsuba.scenes import load_scene

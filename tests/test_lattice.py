@@ -7,6 +7,7 @@ import warnings
 
 import numpy as np
 import pytest
+from conftest import jit_types
 
 from lowdisc import sequences
 from lowdisc.sequences import arrays, lattice
@@ -223,7 +224,7 @@ def _pixels(n, keys):
 
 def test_pixel_words_numpy_and_drjit_identical():
     pytest.importorskip("drjit")
-    from drjit.llvm import UInt32
+    UInt32 = jit_types().UInt32
     for n, g in [(16, None), (64, 13), (37, None), (100, 37), (1, None)]:
         j, key = _pixels(n, [0, 7, 123456789, 0xFFFFFFFF])
         for scramble in lattice.SCRAMBLES:
@@ -400,7 +401,7 @@ def test_shuffle_index_blocks_are_independent(n, k):
 
 def test_shuffle_index_drjit_equals_numpy():
     pytest.importorskip("drjit")
-    from drjit.llvm import UInt32
+    UInt32 = jit_types().UInt32
     for n in (1, 2, 37, 64, 100):
         j = np.tile(np.arange(n, dtype=np.uint32), 3)
         key = np.repeat(np.array([0, 5, 0xFFFFFFFF], dtype=np.uint32), n)

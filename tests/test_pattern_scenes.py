@@ -19,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import JIT_BACKEND, jit_types, jit_variant
 
 from lowdisc import patterns, references
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
-VARIANT = "llvm_ad_mono"
+VARIANT = jit_variant("mono")
 WIDTH, HEIGHT, SPP = 64, 40, 1024     # non-square: a swapped axis cannot fit
 GRID = dict(spacing=12.5, line_width=1.5)   # divides neither side: flips cannot fit
 
@@ -210,12 +211,11 @@ def test_texture_rejects_bad_parameters(mi, params, name):
 def llvm_float():
     try:
         from lowdisc import variants
-        if variants.llvm_version() is None:
+        if JIT_BACKEND == "llvm" and variants.llvm_version() is None:
             raise RuntimeError("no libLLVM")
-        from drjit.llvm import Float
-        return Float
+        return jit_types().Float
     except Exception as err:
-        pytest.skip(f"Dr.Jit's LLVM backend is unavailable: {err}")
+        pytest.skip(f"Dr.Jit's {JIT_BACKEND} backend is unavailable: {err}")
 
 
 @pytest.mark.parametrize("width,height", [(512, 512), (4096, 4096), (513, 511)])

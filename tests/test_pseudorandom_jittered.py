@@ -10,6 +10,7 @@ import warnings
 
 import numpy as np
 import pytest
+from conftest import jit_types
 from scipy.stats import chi2
 
 from lowdisc import sequences
@@ -78,7 +79,7 @@ def test_random_same_seed_same_stream_and_random_access():
 
 def test_random_drjit_words_equal_numpy_words():
     pytest.importorskip("drjit")
-    from drjit.llvm import UInt32
+    UInt32 = jit_types().UInt32
     idx = np.arange(0, 1 << 12, 3, dtype=np.uint32)
     for seed in (0, 0xFFFFFFFF):
         for d in (0, 5):

@@ -4,7 +4,7 @@ multi-pass rendering there too."""
 
 import numpy as np
 import pytest
-from conftest import exception_messages
+from conftest import exception_messages, jit_variant
 
 mi = pytest.importorskip("mitsuba")
 
@@ -32,12 +32,12 @@ def test_scalar_and_llvm_images_agree_statistically(sampler):
     # the reference at the same small size (the pattern scales with the image)
     ref = references.zoneplate(SIZE, SIZE)
     rmse = {}
-    for variant in ("scalar_rgb", "llvm_ad_rgb"):
+    for variant in ("scalar_rgb", jit_variant("rgb")):
         errs = [render(variant, sampler, s) - ref for s in range(4)]
         means = np.array([e.mean() for e in errs])
         assert abs(means.mean()) < 4 * means.std(ddof=1) / 2 + 1e-4, (variant, means)
         rmse[variant] = np.sqrt(np.mean([np.mean(e ** 2) for e in errs]))
-    ratio = rmse["scalar_rgb"] / rmse["llvm_ad_rgb"]
+    ratio = rmse["scalar_rgb"] / rmse[jit_variant("rgb")]
     assert 1 / 1.6 < ratio < 1.6, rmse
 
 

@@ -3,6 +3,7 @@ per-pixel kernel form, float safety."""
 
 import numpy as np
 import pytest
+from conftest import jit_types
 from scipy import stats
 from scipy.stats import qmc
 
@@ -106,7 +107,7 @@ def test_floats_stay_below_one_for_the_worst_words():
 
 def test_pixel_words_numpy_equals_drjit():
     drjit = pytest.importorskip("drjit")
-    from drjit.llvm import UInt32
+    UInt32 = jit_types().UInt32
     rng = np.random.default_rng(1)
     j = np.tile(np.arange(16, dtype=np.uint32), 8)
     key = np.repeat(rng.integers(0, 2 ** 32, 8, dtype=np.uint64).astype(np.uint32), 16)

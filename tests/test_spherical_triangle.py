@@ -7,11 +7,14 @@ import math
 import drjit as dr
 import numpy as np
 import pytest
-from drjit.llvm import Array2f, Array3f, Float, UInt32
+from conftest import jit_types, jit_variant
 from scipy import stats
 
 from lowdisc.sampling.polygon_irradiance import polygon_irradiance
 from lowdisc.sampling import spherical_triangle as st
+
+_jit = jit_types()
+Array2f, Array3f, Float, UInt32 = _jit.Array2f, _jit.Array3f, _jit.Float, _jit.UInt32
 
 ONE_F32 = float(np.nextafter(np.float32(1), np.float32(0)))   # largest float32 below 1
 ONE_F64 = float(np.nextafter(1.0, 0.0))
@@ -431,9 +434,9 @@ def test_traces_inside_a_symbolic_loop():
 
 def test_accepts_mitsuba_vector_types():
     mi = pytest.importorskip("mitsuba")
-    if "llvm_ad_rgb" not in mi.variants():
-        pytest.skip("llvm_ad_rgb not available")
-    mi.set_variant("llvm_ad_rgb")
+    if jit_variant("rgb") not in mi.variants():
+        pytest.skip(f"{jit_variant('rgb')} not available")
+    mi.set_variant(jit_variant("rgb"))
     a, b, c = (mi.Vector3f(*map(float, v)) for v in ORDINARY)
     w, pdf = st.sample_spherical_triangle(a, b, c, mi.Point2f(0.25, 0.75))
     assert isinstance(w, mi.Vector3f) and isinstance(pdf, mi.Float)

@@ -5,6 +5,7 @@ import os
 from pathlib import Path
 
 import pytest
+from conftest import jit_variant
 
 pytest.importorskip("mitsuba")
 
@@ -26,7 +27,7 @@ def tiny_config():
 def variant():
     from lowdisc import variants
     try:
-        return variants.in_colour("llvm_ad_mono", "mono")
+        return variants.in_colour(jit_variant("mono"), "mono")
     except variants.VariantError as err:
         pytest.skip(str(err))
 
