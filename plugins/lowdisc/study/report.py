@@ -177,6 +177,15 @@ def _paper_comparison(doc, config, summary, ps):
                   "(same estimator, same units).")
 
 
+
+def _paper_time_spread(pattern: str, spp: int):
+    """Slowest over fastest of the paper's six methods in its Tables 1-2 (None if absent)."""
+    times = paper.TIME.get(pattern)
+    if not times or spp not in paper.SPP:
+        return None
+    col = [times[m][paper.SPP.index(spp)] for m in paper.METHODS]
+    return max(col) / min(col)
+
 def conclusions_2d(summary, ps, spp):
     """One sentence per conclusion of the paper's section 4: does it hold here?"""
     out = []
@@ -202,11 +211,14 @@ def conclusions_2d(summary, ps, spp):
             fastest = order[0]
             t = {s: summary[(pattern, s, spp)]["time"] for s in order}
             spread = max(t.values()) / min(t.values())
+            paper_spread = _paper_time_spread(pattern, spp)
+            then = (f" ({paper_spread:.1f}x between its slowest and fastest here)"
+                    if paper_spread else "")
             out.append(f"**Fastest ({pattern}, {spp} spp).** The paper found Sobol fastest. "
                        f"Here the fastest of the paper's six is {names[fastest]} "
                        f"(`{fastest}`), and the slowest takes only {spread:.2f}x its time: in a "
                        "JIT renderer sample generation is fused into the kernel, so the "
-                       "generators' cost differences of 1997 (up to 5x) shrink to this.")
+                       f"generators' cost differences of 1997{then} shrink to this.")
         order = ranked("rmse", pattern, spp)
         if order:
             best = ", ".join(f"{names[s]}" for s in order[:2])
