@@ -230,9 +230,9 @@ def test_bad_counts_and_scrambles_raise():
         gfsr.points(4, 2, "sobol")
     with pytest.raises(ValueError, match="dim"):
         gfsr.points(4, 0)
-    with pytest.raises(ValueError, match="sample count"):
+    with pytest.raises(ValueError, match=r"sample_count must be an integer in 1\.\.262144"):
         gfsr.check_count(0)
-    with pytest.raises(ValueError, match="sample count"):
+    with pytest.raises(ValueError, match=r"sample_count must be an integer in 1\.\.262144"):
         gfsr.check_count(gfsr.MAX_CAPACITY + 1)
     with pytest.raises(ValueError, match="not primitive"):
         gfsr.check_count(16, trinomial=(6, 3))

@@ -127,3 +127,18 @@ def test_bad_arguments():
         sobol.points(4, 1025)
     with pytest.raises(ValueError, match="order"):
         sobol.points(4, 2, order="random")
+
+
+def test_counts_capacities_and_index_ranges_are_checked():
+    """Indices are one word: counts beyond 2^32, a capacity below the count and a point
+    range past 2^32 are refused (they used to wrap or fail deep inside a shift)."""
+    for bad in (0, -3, 2 ** 32 + 1, 2.5):
+        with pytest.raises(ValueError, match=r"sample_count must be an integer in 1\.\.2\^32"):
+            sobol.check_count(bad)
+    assert sobol.check_count(2 ** 32) == 2 ** 32
+    with pytest.raises(ValueError, match=r"capacity must be None or an integer in 8\.\.2\^32"):
+        sobol.pixel_words(np.arange(8, dtype=np.uint32), 0, 8, "owen", 1, capacity=4)
+    with pytest.raises(ValueError, match=r"start must be an integer in 0\.\.2\^32 - n"):
+        sobol.points(4, start=2 ** 32 - 2, order="gray")
+    with pytest.raises(ValueError, match=r"n must be an integer in 1\.\.2\^32"):
+        sobol.points(2.5)

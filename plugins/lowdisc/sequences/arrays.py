@@ -48,11 +48,6 @@ def u32(x):
     raise TypeError(f"expected integer data, got dtype {a.dtype}")
 
 
-def like(value, x):
-    """``value`` (an int or array) as a uint32 array of the same kind as ``x``."""
-    if is_jit(x):
-        return type(x)(value)
-    return u32(value)
 
 
 def select(mask, a, b):

@@ -405,12 +405,7 @@ def scramble_words(x, dim: int, scramble: str, seed):
     """Randomisation ``scramble`` of the words of coordinate ``dim``, keyed by ``seed``."""
     if scramble == "none":
         return x
-    key = hashing.hash_words(seed, dim, 0x6F5F)
-    if scramble == "xor":
-        return hashing.digital_shift(x, key)
-    if scramble == "owen":
-        return hashing.nested_uniform_scramble(x, key)
-    raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+    return hashing.scramble_base2(x, scramble, hashing.hash_words(seed, dim, 0x6F5F))
 
 
 def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
@@ -479,15 +474,12 @@ def check_count(n: int, **params) -> int:
     unknown = set(params) - {"trinomial", "delay"}
     if unknown:
         raise ValueError(f"gfsr takes the parameters trinomial and delay, not {sorted(unknown)}")
-    if isinstance(n, bool) or int(n) != n or not 1 <= n <= MAX_CAPACITY:
-        raise ValueError(f"sample count must be an integer in 1..{MAX_CAPACITY}, got {n!r}")
+    n = hashing.check_count(n, limit=MAX_CAPACITY)
     _params(params.get("trinomial", DEFAULT_TRINOMIAL), params.get("delay"))
     return int(n)
 
 
 index_bits = hashing.index_bits
-
-
 
 
 MAX_STREAM_WORDS = 1 << 28  # the unrandomised global stream's table: at most 1 GiB
@@ -497,7 +489,7 @@ WINDOW_POINTS = 1 << 18     # randomised pixels read windows of the first 2^18 p
 def kernel_table_words(n: int, scramble: str, capacity: int | None = None,
                        pixels: int = 1) -> int:
     """Words of the table a kernel reads for these pixel parameters."""
-    bits = index_bits(n if capacity is None else capacity)
+    bits = index_bits(hashing.check_capacity(n, capacity, MAX_CAPACITY))
     return (2 * int(pixels) << bits) if scramble == "none" else 2 * WINDOW_POINTS
 
 
@@ -527,10 +519,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
     if base is not None:
         raise ValueError("gfsr reads its words from its own table; base must be None")
-    cap = n if capacity is None else capacity
-    if isinstance(cap, bool) or int(cap) != cap or not n <= cap <= MAX_CAPACITY:
-        raise ValueError(f"capacity must be an integer in n..{MAX_CAPACITY} (n = {n}), got {capacity!r}")
-    bits = index_bits(cap)
+    bits = index_bits(hashing.check_capacity(n, capacity, MAX_CAPACITY))
     pair_word = hashing.word(pair, like=j)
     if scramble == "none":
         i = hashing.shuffle_low_bits(j, hashing.hash_words(pair_word, 0x6F5E), bits)
@@ -538,12 +527,12 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
             i = j if pair == 0 else i
         else:
             i = arrays.select(pair == 0, j, i)
-        g = (pixel << bits) | i
+        g = (hashing.word(pixel, like=j) << bits) | i
         if not arrays.is_jit(g):
             g = arrays.u32(g).astype(np.uint64) * 2
             return (word_at(g, trinomial=trinomial, delay=delay),
                     word_at(g + 1, trinomial=trinomial, delay=delay))
-        length = 2 * int(pixels) << bits
+        length = kernel_table_words(n, scramble, capacity, pixels)
         if length > MAX_STREAM_WORDS:
             raise ValueError(
                 f"gfsr with scramble 'none' reads one global stream of 2 * pixels * "
@@ -560,10 +549,8 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     blocks = WINDOW_POINTS >> bits
     start = arrays.mulhi(hashing.hash_combine(key, hashing.word(0x6F5F, like=j)), blocks) << bits
     w0, w1 = _gather_point(table_words(2 * WINDOW_POINTS, trinomial, delay), start + i)
-    if scramble == "owen":
-        return (hashing.nested_uniform_scramble(w0, pk ^ 0x12),
-                hashing.nested_uniform_scramble(w1, pk ^ 0x13))
-    return hashing.digital_shift(w0, pk ^ 0x12), hashing.digital_shift(w1, pk ^ 0x13)
+    return (hashing.scramble_base2(w0, scramble, pk ^ 0x12),
+            hashing.scramble_base2(w1, scramble, pk ^ 0x13))
 
 
 def _gather_point(table: np.ndarray, i):

@@ -78,21 +78,14 @@ EXTENSIBLE = True
 
 def check_count(n, **params) -> int:
     """Any count 1..2^32 is a prefix of the sequence."""
-    if not _is_int(n) or not 1 <= n <= MAX_INDEX + 1:
-        raise ValueError(f"sample_count must be an integer in 1..2^32, got {n!r}")
-    return int(n)
+    return hashing.check_count(n)
 
 
 index_bits = hashing.index_bits
 
 
 def _capacity(n: int, capacity) -> int:
-    if capacity is None:
-        return n
-    if not _is_int(capacity) or not n <= capacity <= MAX_INDEX + 1:
-        raise ValueError(f"capacity must be None or an integer in {n}..2^32 (at least the "
-                         f"sample count), got {capacity!r}")
-    return int(capacity)
+    return hashing.check_capacity(n, capacity)
 
 
 def base_words(i, n: int = 1, **params):

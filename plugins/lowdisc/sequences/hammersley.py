@@ -73,19 +73,11 @@ def fraction_words(index, n: int):
     return (((wide << np.uint64(32)) + np.uint64(n - 1)) // np.uint64(n)).astype(np.uint32)
 
 
-def _scramble_fraction(w, scramble: str, key):
-    if scramble == "xor":
-        return hashing.digital_shift(w, key)
-    if scramble == "owen":
-        return hashing.nested_uniform_scramble(w, key)
-    return w
-
-
 def _coordinate(index, n: int, d: int, scramble: str, seed):
     """Words of dimension ``d`` of the points ``index`` of the n-point set."""
     key = hashing.hash_words(seed, d, _TAG_DIM)
     if d == 0:
-        return _scramble_fraction(fraction_words(index, n), scramble, key)
+        return hashing.scramble_base2(fraction_words(index, n), scramble, key)
     base = int(radical_inverse.PRIMES[d - 1])
     return radical_inverse.scrambled_radical_inverse_words(
         index, base, _RADICAL_SCRAMBLE[scramble], key,
@@ -179,4 +171,5 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     w0, w1 = base(i) if base is not None else base_words(i, n)
     if scramble == "none":
         return w0, w1
-    return _scramble_fraction(w0, scramble, pk ^ 0x2), _scramble_fraction(w1, scramble, pk ^ 0x3)
+    return (hashing.scramble_base2(w0, scramble, pk ^ 0x2),
+            hashing.scramble_base2(w1, scramble, pk ^ 0x3))

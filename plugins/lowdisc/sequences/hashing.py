@@ -98,6 +98,48 @@ def index_bits(n: int) -> int:
     return max(1, (int(n) - 1).bit_length())
 
 
+MAX_COUNT = 1 << 32   # a pixel's samples are indexed by one word
+
+
+def _is_int(x) -> bool:
+    return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
+
+
+def check_count(n, name: str = "sample_count", limit: int = MAX_COUNT) -> int:
+    """``n`` as an int, or ValueError unless it is an integer in 1..limit."""
+    if not _is_int(n) or not 1 <= n <= limit:
+        top = "2^32" if limit == MAX_COUNT else str(limit)
+        raise ValueError(f"{name} must be an integer in 1..{top}, got {n!r}")
+    return int(n)
+
+
+def check_capacity(n: int, capacity, limit: int = MAX_COUNT) -> int:
+    """The index bound of a pixel: ``n`` when ``capacity`` is None, else ``capacity``,
+    which must be an integer in n..limit (a pixel extends, it never shrinks)."""
+    if capacity is None:
+        return int(n)
+    if not _is_int(capacity) or not n <= capacity <= limit:
+        top = "2^32" if limit == MAX_COUNT else str(limit)
+        raise ValueError(f"capacity must be None or an integer in {n}..{top} (at least the "
+                         f"sample count), got {capacity!r}")
+    return int(capacity)
+
+
+BASE2_SCRAMBLES = ("none", "xor", "owen")
+
+
+def scramble_base2(x, scramble: str, key):
+    """Base-2 randomisation ``scramble`` of words x keyed by ``key``: ``"none"``, ``"xor"``
+    (a random digital shift) or ``"owen"`` (nested uniform scrambling)."""
+    if scramble == "none":
+        return x
+    if scramble == "xor":
+        return digital_shift(x, key)
+    if scramble == "owen":
+        return nested_uniform_scramble(x, key)
+    raise ValueError(f"scramble must be one of {', '.join(BASE2_SCRAMBLES)}, not {scramble!r}")
+
+
 def shuffle_low_bits(j, key, bits: int):
     """Nested shuffle of [0, 2^bits): bit k of the result depends only on bits >= k of j.
 

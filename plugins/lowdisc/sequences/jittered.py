@@ -17,7 +17,7 @@ whatever the rounding, and every value is below 1.
 
 More dimensions: coordinates are taken in pairs (0, 1), (2, 3), ...; each pair is its own
 jittered set, and pair p >= 1 lists its cells in an order shuffled by a seeded
-pseudo-random permutation (``hashing.permute_index``; the nested ``hashing.permute_index``
+pseudo-random permutation (``hashing.permute_index``; the nested ``hashing.shuffle_low_bits``
 would keep the top bit of the cell index, so y of pair p would follow y of pair 0), so
 pairs are stratified but not correlated with each other (padding). An odd last coordinate
 is 1D jittered with N cells, likewise shuffled (dim = 1: N cells in order). ``scramble``

@@ -321,9 +321,8 @@ def _words(index, base: int, scramble: str, seed, digits: int):
             return w
         tag = _TAG_OWEN if scramble == "owen" else _TAG_SHIFT
         key = hashing.hash_words(_as_key(seed, index), 2, tag)
-        if scramble == "owen":
-            return hashing.nested_uniform_scramble(w, key)
-        return hashing.digital_shift(w, key)
+        # in base 2 a digit permutation and a digital shift are the same thing (XOR)
+        return hashing.scramble_base2(w, "owen" if scramble == "owen" else "xor", key)
 
     jit = arrays.is_jit(index)
     if scramble == "none":

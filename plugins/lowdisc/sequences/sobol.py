@@ -130,12 +130,7 @@ def scramble_words(x, dim: int, scramble: str, seed):
     """Apply randomisation ``scramble`` to words of dimension ``dim``, keyed by ``seed``."""
     if scramble == "none":
         return x
-    key = hashing.hash_words(seed, dim, 0x50B0)
-    if scramble == "xor":
-        return hashing.digital_shift(x, key)
-    if scramble == "owen":
-        return hashing.nested_uniform_scramble(x, key)
-    raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+    return hashing.scramble_base2(x, scramble, hashing.hash_words(seed, dim, 0x50B0))
 
 
 def shuffle_index(index, seed):
@@ -155,8 +150,12 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
     if order not in ("natural", "gray"):
         raise ValueError(f"order must be 'natural' or 'gray', not {order!r}")
-    if not 1 <= dim <= MAX_DIM:
-        raise ValueError(f"dim must be in 1..{MAX_DIM}, got {dim}")
+    if not hashing._is_int(dim) or not 1 <= dim <= MAX_DIM:
+        raise ValueError(f"dim must be an integer in 1..{MAX_DIM}, got {dim!r}")
+    n = hashing.check_count(n, "n")
+    if not hashing._is_int(start) or not 0 <= start <= hashing.MAX_COUNT - n:
+        raise ValueError(f"start must be an integer in 0..2^32 - n (n = {n}: the points are "
+                         f"indexed by one word), got {start!r}")
     if order == "natural" and not shuffle:
         cols = block_columns(n, range(dim), start)
     else:
@@ -182,17 +181,12 @@ EXTENSIBLE = True
 
 
 def check_count(n: int, **params) -> int:
-    """Any count works (a prefix of the sequence); only powers of two give a (0, m, 2)-net."""
-    return n
+    """Any count 1..2^32 works (a prefix of the sequence); only powers of two give a
+    (0, m, 2)-net."""
+    return hashing.check_count(n)
 
 
 index_bits = hashing.index_bits
-
-
-def _randomise(w, scramble: str, key):
-    if scramble == "owen":
-        return hashing.nested_uniform_scramble(w, key)
-    return hashing.digital_shift(w, key)
 
 
 def base_words(i, n: int = 1, **params):
@@ -203,7 +197,7 @@ def base_words(i, n: int = 1, **params):
 def base_table_length(n: int, scramble: str, capacity: int | None = None, pixels: int = 1,
                       **params) -> int:
     """Points a look-up table of ``base_words`` needs for ``pixel_words`` to read from it."""
-    span = 1 << index_bits(n if capacity is None else max(n, capacity))
+    span = 1 << index_bits(hashing.check_capacity(check_count(n), capacity))
     return span * pixels if scramble == "none" else span
 
 
@@ -231,7 +225,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     function of the index, e.g. a look-up table of ``base_words`` (``lowdisc.mitsuba``'s
     ``table`` option); the result is identical.
     """
-    bits = index_bits(n if capacity is None else max(n, capacity))
+    bits = index_bits(hashing.check_capacity(check_count(n), capacity))
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
     if scramble == "none":
@@ -241,11 +235,12 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
         i = hashing.shuffle_low_bits(j, pk, bits)
         if not (isinstance(pair, int) and pair != 0):
             i = j if isinstance(pair, int) else arrays.select(pair == 0, j, i)
-        g = (pixel << bits) | i
+        g = (hashing.word(pixel, like=j) << bits) | i
         return base(g) if base is not None else (words(g, 0), words(g, 1))
     pk = hashing.hash_combine(key, pair)
     i = hashing.shuffle_low_bits(j, pk ^ 0x1, bits)
     w0, w1 = base(i) if base is not None else (words(i, 0, bits), words(i, 1, bits))
-    return _randomise(w0, scramble, pk ^ 0x2), _randomise(w1, scramble, pk ^ 0x3)
+    return (hashing.scramble_base2(w0, scramble, pk ^ 0x2),
+            hashing.scramble_base2(w1, scramble, pk ^ 0x3))
 
 
