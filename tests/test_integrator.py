@@ -130,3 +130,19 @@ def test_seed_change_reuses_the_kernel_in_light_scenes():
                 dr.eval(mi.render(sc, seed=s))
             fresh = [k for k in dr.kernel_history() if not k.get("cache_hit", True)]
         assert not fresh, (strategy, props, len(fresh))
+
+
+def test_solid_angle_sampling_is_refused_in_scalar_variants():
+    """Scalar variants call sample() per sample, where the light table would be rebuilt
+    every time: refused at load with the fix; area sampling and emission-only load."""
+    from lowdisc import variants
+    try:
+        variants.set_variant("scalar_rgb")
+    except variants.VariantError as err:
+        pytest.skip(str(err))
+    with pytest.raises(Exception) as info:
+        mi.load_dict({"type": "lowdisc_direct"})
+    assert any("needs a JIT variant" in m and "light_sampling='area'" in m
+               for m in exception_messages(info.value))
+    mi.load_dict({"type": "lowdisc_direct", "light_sampling": "area"})
+    mi.load_dict({"type": "lowdisc_direct", "emitter_samples": 0, "bsdf_samples": 0})

@@ -106,7 +106,7 @@ def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
     if max_spp < start_spp:
         raise ValueError(f"max_spp ({max_spp}) must be >= start_spp ({start_spp})")
     if target is not None and not target > 0:
-        raise ValueError(f"target must be a positive relative error, got {target}")
+        raise ValueError(f"target must be a positive {error} error, got {target}")
     if not dr.is_jit_v(mi.Float):
         raise RuntimeError("render_progressive needs a JIT variant (llvm_ad_* or cuda_ad_*)")
     if mi.is_spectral:
@@ -159,6 +159,7 @@ def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
             # Lanes are laid out slot by slot, ``add`` consecutive lanes each: a block sum
             # gives the per-slot sums (a scatter would bake this round's size into the
             # kernel and recompile every round).
+            dr.eval(*values)  # one kernel for all channels, not one per block sum
             part = np.stack([np.array(dr.block_sum(values[c], add), dtype=np.float64)
                              for c in range(channels)], axis=-1)
             part = part.reshape(active.size, replicates, channels)

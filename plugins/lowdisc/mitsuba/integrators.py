@@ -34,6 +34,7 @@ import numpy as np
 
 from ..sampling import spherical_rectangle as srect
 from ..sampling import spherical_triangle as stri
+from ..sampling import vector_math as vm
 
 LIGHT_SAMPLING = ("solid_angle", "area")
 
@@ -49,7 +50,7 @@ def extract_light_primitives(scene) -> dict:
 
     Returns numpy arrays: kind (0 triangle, 1 rectangle), p0/e1/e2 (float64 (P, 3); a
     triangle is p0, p0+e1, p0+e2, a rectangle p0 + s e1 + t e2), prob (selection
-    probability), prim (triangle index within its mesh), and per emitter registry id the
+    probability), and per emitter registry id the
     index of its first primitive (``first_of_id``, -1 if none) and whether it is a
     rectangle (``rect_of_id``).
     """
@@ -67,9 +68,8 @@ def extract_light_primitives(scene) -> dict:
             "triangle meshes and rectangles; this scene also has emitters without a shape "
             f"({', '.join(others) or 'e.g. environment or point lights'}); use "
             "light_sampling='area'")
-    kinds, p0s, e1s, e2s, probs, prims, ids, normals = [], [], [], [], [], [], [], []
+    kinds, p0s, e1s, e2s, probs, ids, normals = [], [], [], [], [], [], []
     first_of = {}
-    params_all = mi.traverse(scene)
     for shape in lit:
         emitter = shape.emitter()
         eid = int(dr.reinterpret_array(mi.UInt32, mi.EmitterPtr(emitter))[0])
@@ -81,7 +81,7 @@ def extract_light_primitives(scene) -> dict:
                 "lowdisc_direct: light_sampling='solid_angle' supports area emitters on "
                 f"triangle meshes and rectangles, not on {shape.id() or 'a shape'} of type "
                 f"{mi.ShapeType(kind).name} (use light_sampling='area')")
-        _require_uniform_radiance(params_all, shape)
+        _require_uniform_radiance(shape)
         v = np.array(shape.vertex_positions_buffer(), dtype=np.float64).reshape(-1, 3)
         f = np.array(shape.faces_buffer(), dtype=np.int64).reshape(-1, 3)
         flip = -1.0 if shape.has_flipped_normals() else 1.0
@@ -95,16 +95,19 @@ def extract_light_primitives(scene) -> dict:
                 raise ValueError("lowdisc_direct: a sheared rectangle emitter is not a "
                                  "rectangle; solid-angle sampling needs perpendicular edges")
             kinds.append(1), p0s.append(corner), e1s.append(ex), e2s.append(ey)
-            probs.append(1.0 / len(emitters)), prims.append(0), ids.append(eid)
+            probs.append(1.0 / len(emitters)), ids.append(eid)
             normals.append(face_n[0])
             continue
         a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
         area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
         share = area / area.sum()
-        for t in range(len(f)):
-            kinds.append(0), p0s.append(a[t]), e1s.append(b[t] - a[t])
-            e2s.append(c[t] - a[t]), probs.append(share[t] / len(emitters))
-            prims.append(t), ids.append(eid), normals.append(face_n[t])
+        kinds += [0] * len(f)
+        p0s += list(a)
+        e1s += list(b - a)
+        e2s += list(c - a)
+        probs += list(share / len(emitters))
+        ids += [eid] * len(f)
+        normals += list(face_n)
     max_id = max(first_of)
     first_of_id = np.full(max_id + 1, -1, dtype=np.int64)
     rect_of_id = np.zeros(max_id + 1, dtype=np.int64)
@@ -112,12 +115,12 @@ def extract_light_primitives(scene) -> dict:
         first_of_id[eid] = first
         rect_of_id[eid] = kinds[first] == 1
     return {"kind": np.array(kinds), "p0": np.array(p0s), "e1": np.array(e1s),
-            "e2": np.array(e2s), "prob": np.array(probs), "prim": np.array(prims),
+            "e2": np.array(e2s), "prob": np.array(probs),
             "emitter_id": np.array(ids), "normal": np.array(normals), "first_of_id": first_of_id,
             "rect_of_id": rect_of_id}
 
 
-def _require_uniform_radiance(params, shape) -> None:
+def _require_uniform_radiance(shape) -> None:
     """Light samples evaluate the emitter at a synthesised point without texture
     coordinates, so solid-angle sampling accepts only uniform radiance (and says so)."""
     import mitsuba as mi
@@ -151,6 +154,13 @@ def make_integrator_class():
                 raise ValueError("lowdisc_direct: emitter_samples and bsdf_samples must be "
                                  ">= 0 (both 0: only the emission seen directly)")
             self.hide_emitters = bool(props.get("hide_emitters", False))
+            if (self.light_sampling == "solid_angle" and self.emitter_samples + self.bsdf_samples
+                    and not dr.is_jit_v(mi.Float)):
+                # a scalar variant calls sample() once per sample: the light table would be
+                # read back from the scene for every sample
+                raise ValueError(f"lowdisc_direct: light_sampling='solid_angle' needs a JIT "
+                                 f"variant (llvm_ad_*, cuda_ad_*), not {mi.variant()}; use "
+                                 "light_sampling='area' in scalar variants")
 
         def _device_lights(self, scene):
             """Device arrays of the scene's light primitives. The geometry is read again at
@@ -164,10 +174,8 @@ def make_integrator_class():
                     np.array_equal(cached[0][k], host[k]) for k in host):
                 return cached[1]
             dev = {"kind": mi.UInt32(host["kind"].astype(np.uint32)),
-                   "prim": mi.UInt32(host["prim"].astype(np.uint32)),
                    "first": mi.Int32(host["first_of_id"].astype(np.int32)),
                    "rect": mi.UInt32(host["rect_of_id"].astype(np.uint32)),
-                   "count": len(host["kind"]),
                    "dist": mi.DiscreteDistribution(mi.Float(host["prob"]))}
             dev["emitter"] = mi.UInt32(host["emitter_id"].astype(np.uint32))
             for name in ("p0", "e1", "e2", "normal"):
@@ -199,8 +207,10 @@ def make_integrator_class():
             om_rect = srect.spherical_rectangle_solid_angle(p0, e1, e2, x)
             is_rect = kind == 1
             omega = dr.select(is_rect, om_rect, om_tri)
-            trusted = dr.select(is_rect, srect.solid_angle_trusted(om_rect, False),
-                                stri.solid_angle_trusted(om_tri, False))
+            # the precision rule that sample_triangle / sample_rectangle apply
+            double = vm.is_double(om_tri)
+            trusted = dr.select(is_rect, srect.solid_angle_trusted(om_rect, double),
+                                stri.solid_angle_trusted(om_tri, double))
             n2 = dr.cross(e1, e2)
             area = dr.norm(n2) * dr.select(is_rect, 1.0, 0.5)
             d = hit_point - x

@@ -50,7 +50,11 @@ def _parse_trinomial(value):
             raise ValueError(f"gfsr: trinomial must be two integers 'p,q' (e.g. '98,27'), "
                              f"got {value!r}")
         return (int(parts[0]), int(parts[1]))
-    return tuple(int(v) for v in value)
+    try:
+        return tuple(int(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"gfsr: trinomial must be two integers 'p,q' (e.g. '98,27'), "
+                         f"got {value!r}") from None
 
 
 _FAMILY_PROPERTIES = {
@@ -390,13 +394,6 @@ def release_tables() -> None:
     _TABLES.clear()
     from ..sequences import gfsr
     gfsr.release_tables()
-
-
-def sampler_class(name: str):
-    """The registered class of sampler ``name`` for the active variant."""
-    import mitsuba as mi
-    register()
-    return _REGISTERED[mi.variant()][name]
 
 
 def register() -> None:

@@ -134,5 +134,11 @@ def register() -> None:
     if mi.variant() is None:
         raise RuntimeError("lowdisc.mitsuba.textures.register(): no Mitsuba variant is "
                            "active; call mi.set_variant(...) first")
+    if mi.variant() in _REGISTERED:
+        return
     for name, cls in _classes().items():
         mi.register_texture(name, cls)
+    _REGISTERED.add(mi.variant())
+
+
+_REGISTERED: set[str] = set()   # variants whose texture classes are registered

@@ -22,16 +22,7 @@ import numpy as np
 from lowdisc.sequences import arrays
 
 
-def is_jit(x) -> bool:
-    """True for any Dr.Jit array, including Mitsuba's own vector types.
-
-    ``arrays.is_jit`` looks at the module name, which for ``mi.Vector3f`` is ``mitsuba``;
-    the class hierarchy of every Dr.Jit array ends in ``drjit.ArrayBase``.
-    """
-    if arrays.is_jit(x):
-        return True
-    return any(c.__name__ == "ArrayBase" and c.__module__ == "drjit"
-               for c in type(x).__mro__)
+is_jit = arrays.is_jit   # Dr.Jit arrays, Mitsuba's vector types included
 
 
 def any_jit(*xs) -> bool:
@@ -174,14 +165,6 @@ def select(mask, a, b):
     return np.where(mask, a, b)
 
 
-def fma(a, b, c):
-    """a*b + c, fused in Dr.Jit (one rounding), plain in numpy float64."""
-    if any_jit(a, b, c):
-        import drjit as dr
-        return dr.fma(a, b, c)
-    return a * b + c
-
-
 def difference_of_products(a, b, c, d):
     """a*b - c*d without catastrophic cancellation.
 
@@ -221,13 +204,6 @@ def _two_product(a, b, split):
     bh = t - (t - b)
     bl = b - bh
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
-
-
-def isfinite(x):
-    if is_jit(x):
-        import drjit as dr
-        return dr.isfinite(x)
-    return np.isfinite(x)
 
 
 def smallest_normal(x) -> float:

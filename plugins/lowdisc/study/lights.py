@@ -146,18 +146,21 @@ def generation_timing_job(spec: SamplerSpec, *, lanes: int, spp: int, repeats: i
     n = sampler.sample_count()
     a, b, c = (mi.Vector3f(*(float(x) for x in v)) for v in FIGURE_TRIANGLE)
 
-    def run(seed):
-        sampler.set_samples_per_wavefront(n)
-        sampler.seed(seed, lanes - lanes % n)
-        d, pdf = sample_spherical_triangle(a, b, c, sampler.next_2d())
-        total = dr.sum(d.x + d.y + d.z + pdf)
+    def run():
+        # the timer covers seeding, tracing (cheap: the kernel comes from Dr.Jit's cache
+        # after the warm-up), generation and the map; evaluating the directions and pdfs
+        # themselves (a reduction would be evaluated by dr.sum before the timer started)
+        dr.sync_thread()
         start = time.perf_counter()
-        dr.eval(total)
+        sampler.set_samples_per_wavefront(n)
+        sampler.seed(0, lanes - lanes % n)
+        d, pdf = sample_spherical_triangle(a, b, c, sampler.next_2d())
+        dr.eval(d, pdf)
         dr.sync_thread()
         return time.perf_counter() - start
 
-    run(999)
-    times = [run(s) for s in range(repeats)]
+    run()
+    times = [run() for _ in range(repeats)]
     return [{"part": "generation", "sampler": spec.label, "type": spec.type,
              "scramble": spec.scramble, "group": spec.group, "lanes": int(lanes),
              "spp": int(spp), "spp_rendered": int(n), "variant": variant,
