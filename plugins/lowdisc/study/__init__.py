@@ -75,7 +75,8 @@ def build_jobs(config: StudyConfig, out_dir: Path, chosen: dict | None = None) -
                         _bind(lights.figures_job, out_dir=out_dir)))
         for label in dict.fromkeys(config.light_samplers + ("sobol-none", "independent")):
             jid = job_id(colour="rgb", kind="generation", sampler=label,
-                         lanes=config.generation_lanes)
+                         lanes=config.generation_lanes, spp=256,
+                         repeats=max(3, config.repeats), timed="kernel: generation + map")
             jobs.append(Job(jid, "lights", "rgb", f"generation + Arvo map {label}",
                             _bind(lights.generation_timing_job, spec(label),
                                   lanes=config.generation_lanes, spp=256,
@@ -92,7 +93,8 @@ def build_jobs(config: StudyConfig, out_dir: Path, chosen: dict | None = None) -
                 jid = job_id(colour=colour, kind="adaptive", scene=scene, sampler=label,
                              size=config.adaptive_size, uniform=list(config.adaptive_uniform_spp),
                              targets=list(config.adaptive_targets),
-                             max_spp=config.adaptive_max_spp, seeds=list(config.seeds))
+                             max_spp=config.adaptive_max_spp, seeds=list(config.seeds),
+                             replicates=config.adaptive_replicates)
                 jobs.append(Job(jid, "adaptive", colour, f"adaptive {scene} {label}",
                                 _bind(progressive.adaptive_job, scene, spec(label),
                                       size=config.adaptive_size,

@@ -30,9 +30,6 @@ class Document:
     def figure(self, path: str, caption: str):
         self.blocks.append(("img", path, caption))
 
-    def code(self, text: str):
-        self.blocks.append(("code", text))
-
     # -- output -----------------------------------------------------------------------
     def markdown(self) -> str:
         out = [f"# {self.title}", ""]
@@ -54,8 +51,6 @@ class Document:
                 out.append("")
             elif kind == "img":
                 out += [f"![{b[2]}]({b[1]})", "", f"*{b[2]}*", ""]
-            elif kind == "code":
-                out += ["```", b[1], "```", ""]
         return "\n".join(out)
 
     def html(self) -> str:
@@ -86,8 +81,6 @@ class Document:
             elif kind == "img":
                 out.append(f"<figure><img src='{e(b[1])}' alt='{e(b[2])}'>"
                            f"<figcaption>{e(b[2])}</figcaption></figure>")
-            elif kind == "code":
-                out.append(f"<pre>{e(b[1])}</pre>")
         out.append("</body></html>")
         return "\n".join(out)
 

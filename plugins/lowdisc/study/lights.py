@@ -11,6 +11,7 @@ that sample generation plus Arvo's map takes per sampler.
 
 from __future__ import annotations
 
+import functools
 import time
 from pathlib import Path
 
@@ -41,15 +42,23 @@ def load_light_scene(scene: str, spec: SamplerSpec, spp: int, size: int, strateg
                       width=size, height=size, light_sampling=strategy, **extra)
 
 
+@functools.lru_cache(maxsize=8)
+def _exact_reference(scene: str, size: int) -> np.ndarray:
+    """Lambert's formula per pixel, computed once per (scene, size) and process."""
+    from ..mitsuba.scenes import plane_light_reference
+    from .specs import spec
+    ref = plane_light_reference(load_light_scene(scene, spec("independent"), 1, size, "area"))
+    ref.setflags(write=False)
+    return ref
+
+
 def reference(scene: str, size: int, out_dir: Path,
               spp: int = REFERENCE_SPP) -> tuple[np.ndarray, str]:
     """(reference image, description): exact for the planes, else a cached render."""
-    from ..mitsuba.scenes import plane_light_reference
     from .specs import spec
     kind = LIGHT_SCENES[scene][1]
     if kind == "exact":
-        loaded = load_light_scene(scene, spec("independent"), 1, size, "area")
-        return plane_light_reference(loaded), "exact (Lambert's formula)"
+        return _exact_reference(scene, size), "exact (Lambert's formula)"
     path = Path(out_dir) / "references" / f"{scene}-{size}-hidden-independent{spp}.exr"
     if not path.is_file():
         from .rendering import timed_render
@@ -147,14 +156,14 @@ def generation_timing_job(spec: SamplerSpec, *, lanes: int, spp: int, repeats: i
     a, b, c = (mi.Vector3f(*(float(x) for x in v)) for v in FIGURE_TRIANGLE)
 
     def run():
-        # the timer covers seeding, tracing (cheap: the kernel comes from Dr.Jit's cache
-        # after the warm-up), generation and the map; evaluating the directions and pdfs
-        # themselves (a reduction would be evaluated by dr.sum before the timer started)
-        dr.sync_thread()
-        start = time.perf_counter()
+        # Trace first (Python work, not timed), then time the one kernel that generates
+        # the samples, maps them and writes the directions and pdfs. (A reduction such as
+        # dr.sum would be evaluated on the spot, before any timer starts.)
         sampler.set_samples_per_wavefront(n)
         sampler.seed(0, lanes - lanes % n)
         d, pdf = sample_spherical_triangle(a, b, c, sampler.next_2d())
+        dr.sync_thread()
+        start = time.perf_counter()
         dr.eval(d, pdf)
         dr.sync_thread()
         return time.perf_counter() - start

@@ -44,16 +44,3 @@ RMS = {  # Tables 4 and 5, RMS error against jittered 256 spp
 }
 
 TABLE6_GFSR = {"diagonal_grid": (27.75, 110.35, 440.71), "zoneplate": (5.92, 23.02, 91.32)}
-
-CONCLUSIONS = (
-    ("fastest", "Sobol is the fastest generator (conditional XORs only), good lattice points "
-                "second (one division)."),
-    ("lowest_discrepancy", "Sobol and GFSR have the lowest discrepancy."),
-    ("lowest_error", "Sobol and GFSR have the lowest RMS error."),
-    ("regular_sets", "Good lattice points and Hammersley fill the square in a regular order; "
-                     "their small theoretical discrepancy does not pay off at the sample "
-                     "counts of image synthesis."),
-    ("sobol_47", "In 3D (spherical-triangle) sampling Sobol is about 47% or more faster "
-                 "than rand()."),
-    ("table_pays", "Reading GFSR from a look-up table is faster than generating it."),
-)

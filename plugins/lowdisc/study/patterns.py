@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 
 from .. import images, references
-from ..metrics import image_error
 from .specs import SamplerSpec
 
 PAPER_REFERENCE_SPP = 256
@@ -50,7 +49,7 @@ def paper_reference(pattern: str, size: int, out_dir: Path) -> np.ndarray:
 
 
 def render_job(pattern: str, spec: SamplerSpec, spp: int, *, seeds, repeats: int, size: int,
-               variant: str, out_dir: Path, save_images: bool = True) -> list[dict]:
+               variant: str, out_dir: Path) -> list[dict]:
     """Render and score one (pattern, sampler, spp); one row per seed."""
     from .rendering import render_and_score
     out_dir = Path(out_dir)
@@ -58,7 +57,7 @@ def render_job(pattern: str, spec: SamplerSpec, spp: int, *, seeds, repeats: int
                   "rmse_paper_reference": paper_reference(pattern, size, out_dir)}
     rows = render_and_score(
         lambda: load_pattern_scene(pattern, spec, spp, size), references, seeds=seeds,
-        repeats=repeats, out_dir=out_dir if save_images else None,
+        repeats=repeats, out_dir=out_dir,
         name=f"{pattern}-{size}-{spec.label}-{spp}spp")
     for row in rows:
         row.update({"part": "patterns", "pattern": pattern, "sampler": spec.label,

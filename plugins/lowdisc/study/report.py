@@ -212,13 +212,17 @@ def conclusions_2d(summary, ps, spp):
             t = {s: summary[(pattern, s, spp)]["time"] for s in order}
             spread = max(t.values()) / min(t.values())
             paper_spread = _paper_time_spread(pattern, spp)
-            then = (f" ({paper_spread:.1f}x between its slowest and fastest here)"
-                    if paper_spread else "")
-            out.append(f"**Fastest ({pattern}, {spp} spp).** The paper found Sobol fastest. "
-                       f"Here the fastest of the paper's six is {names[fastest]} "
-                       f"(`{fastest}`), and the slowest takes only {spread:.2f}x its time: in a "
-                       "JIT renderer sample generation is fused into the kernel, so the "
-                       f"generators' cost differences of 1997{then} shrink to this.")
+            verdict = ("holds" if fastest == "sobol-none"
+                       else f"does not hold: the fastest is {names[fastest]} (`{fastest}`)")
+            text = (f"**Fastest ({pattern}, {spp} spp).** The paper found Sobol fastest; here "
+                    f"that {verdict}, and the slowest of the paper's six takes {spread:.2f}x "
+                    "the fastest's time")
+            if paper_spread:
+                change = ("smaller than" if spread < paper_spread else "not smaller than")
+                text += (f", {change} the paper's {paper_spread:.1f}x"
+                         + (": in a JIT renderer sample generation is fused into the kernel"
+                            if spread < paper_spread else ""))
+            out.append(text + ".")
         order = ranked("rmse", pattern, spp)
         if order:
             best = ", ".join(f"{names[s]}" for s in order[:2])
@@ -651,14 +655,22 @@ def _tables(doc, config, rows, out_dir):
             f"{min(ratios):.2f}x to {max(ratios):.2f}x the time of generating them in the "
             f"kernel (median {med:.2f}x over configurations): {verdict}. The images are "
             f"{'bit-identical' if same else 'NOT identical'}. The paper's 1997 table sped "
-            "GFSR up; ours has no table-free kernel form to compare (each GFSR word depends "
-            "on the words before it)."]
+            f"GFSR up {_paper_table_speedup()}; ours has no table-free kernel form to compare "
+            "(each GFSR word depends on the words before it)."]
+
+
+def _paper_table_speedup() -> str:
+    """The paper's Table 6 against its Tables 1-2 for GFSR, as words."""
+    parts = []
+    for pattern, with_table in paper.TABLE6_GFSR.items():
+        generated = paper.TIME[pattern]["GFSR"]
+        lo, hi = min(g / t for g, t in zip(generated, with_table)), \
+            max(g / t for g, t in zip(generated, with_table))
+        parts.append(f"{lo:.1f}-{hi:.1f}x on the {pattern.replace('_', ' ')}")
+    return "(" + ", ".join(parts) + ")"
 
 
 # -- the report -----------------------------------------------------------------------
-
-SECTIONS = []   # other parts register (doc, config, rows, out_dir) writers here
-
 
 def write_report(config, rows, out_dir) -> Path:
     out_dir = Path(out_dir)
@@ -682,8 +694,6 @@ def write_report(config, rows, out_dir) -> Path:
         findings += _adaptive(doc, config, rows, out_dir)
     if "tables" in config.parts:
         findings += _tables(doc, config, rows, out_dir)
-    for section in SECTIONS:
-        findings += section(doc, config, rows, out_dir) or []
     if findings:
         doc.blocks.insert(1, ("h", 2, "Findings"))
         doc.blocks.insert(2, ("ul", findings))

@@ -56,7 +56,6 @@ MITSUBA = tuple(SamplerSpec(k, k, (), None, "mitsuba") for k in ("multijitter", 
 ALL = PAPER + RECOMMENDED + MITSUBA
 EXTRA = (SamplerSpec("halton-none", "halton", (("scramble", "none"),), None, "lowdisc"),)
 BY_LABEL = {s.label: s for s in ALL + EXTRA}
-MITSUBA_BUILTINS = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
 
 
 def spec(label: str) -> SamplerSpec:

@@ -88,11 +88,11 @@ class ResultStore:
             rows.extend(json.loads(path.read_text()))
         return rows
 
-    def collect(self, name: str = "results", jobs=None) -> list[dict]:
+    def collect(self, jobs=None) -> list[dict]:
         """Write results.json and results.csv from the finished rows (of ``jobs`` if
         given: a directory may also hold rows of other configurations); return them."""
         rows = self.all_rows(jobs)
-        atomic_write_text(self.root / f"{name}.json", json.dumps(rows, indent=1, default=float))
+        atomic_write_text(self.root / "results.json", json.dumps(rows, indent=1, default=float))
         fields: list[str] = []
         for row in rows:
             for key in row:
@@ -105,5 +105,5 @@ class ResultStore:
         for row in rows:
             writer.writerow({k: (json.dumps(v) if isinstance(v, (list, dict)) else v)
                              for k, v in row.items()})
-        atomic_write_text(self.root / f"{name}.csv", buf.getvalue())
+        atomic_write_text(self.root / "results.csv", buf.getvalue())
         return rows

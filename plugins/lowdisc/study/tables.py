@@ -26,9 +26,9 @@ def table_job(pattern: str, spec: SamplerSpec, spp: int, *, size: int, repeats: 
         props = {**spec.props_dict, "table": table, "table_max_mb": 2048.0}
         scenes[table] = load_scene(pattern, sampler=spec.type, spp=spp, sampler_props=props,
                                    width=size, height=size)
-    warm, times, images = {}, {t: [] for t in modes}, {}
+    times, images = {t: [] for t in modes}, {}
     for table, scene in scenes.items():
-        images[table], warm[table] = timed_render(scene, 5)
+        images[table] = timed_render(scene, 5)[0]   # warm-up, and the image
     for r in range(repeats):
         for table, scene in scenes.items():
             times[table].append(timed_render(scene, r)[1])
