@@ -7,56 +7,18 @@ import math
 import drjit as dr
 import numpy as np
 import pytest
-from conftest import jit_types, jit_variant
+from conftest import use_variant
+from spherical_common import (EDGE_TOL, ONE_F32, ONE_F64, PDF_RTOL, PRECISIONS, Array2f,
+                              Array3f, Float, UInt32, as_inputs, exact, host, jit2, jit3,
+                              u_grid_with_edges)
 from scipy import stats
 
 from lowdisc.sampling.polygon_irradiance import polygon_irradiance
 from lowdisc.sampling import spherical_triangle as st
 
-_jit = jit_types()
-Array2f, Array3f, Float, UInt32 = _jit.Array2f, _jit.Array3f, _jit.Float, _jit.UInt32
-
-ONE_F32 = float(np.nextafter(np.float32(1), np.float32(0)))   # largest float32 below 1
-ONE_F64 = float(np.nextafter(1.0, 0.0))
-# Directions may lie outside the triangle by rounding only: float64 by 1e-13 rad; float32
-# by 3e-7 rad (5 ulps of a unit vector; the largest seen by
-# experiments/measure_spherical_thresholds.py in the trusted range is 2.1e-7 rad).
-EDGE_TOL = {"f64": 1e-13, "f32": 3e-7}
-# pdf = 1/Omega: relative to the float64 solid angle of the same input floats.
-PDF_RTOL = {"f64": 1e-12, "f32": 2e-6}
-PRECISIONS = ("f64", "f32")
-
 
 # ---------------------------------------------------------------------------------------
 # helpers
-
-def jit3(a):
-    a = np.asarray(a, np.float32).reshape(-1, 3)
-    return Array3f(Float(a[:, 0]), Float(a[:, 1]), Float(a[:, 2]))
-
-
-def jit2(u):
-    u = np.asarray(u, np.float32).reshape(-1, 2)
-    return Array2f(Float(u[:, 0]), Float(u[:, 1]))
-
-
-def host(v):
-    """numpy float64 with the vector on the last axis, from numpy or Dr.Jit results."""
-    a = np.asarray(v, dtype=np.float64)
-    return a.T if type(v).__module__.startswith("drjit") and a.ndim == 2 else a
-
-
-def as_inputs(precision, *arrays):
-    """float32-rounded inputs; numpy float64 copies of them or Dr.Jit arrays."""
-    arrays = [np.asarray(a, np.float32) for a in arrays]
-    if precision == "f64":
-        return [a.astype(np.float64) for a in arrays]
-    return [jit3(a) if a.shape[-1] == 3 else jit2(a) for a in arrays]
-
-
-def exact(*arrays):
-    """The float32-rounded inputs in float64: the geometry every check refers to."""
-    return [np.asarray(a, np.float32).astype(np.float64) for a in arrays]
 
 
 def girard_solid_angle(a, b, c):
@@ -83,13 +45,6 @@ def outside_angle(a, b, c, w):
     for n in normals:
         worst = np.maximum(worst, -(w @ (side * n / np.linalg.norm(n))))
     return np.maximum(worst, 0.0)
-
-
-def u_grid_with_edges(n, seed):
-    rng = np.random.default_rng(seed)
-    edges = [[0, 0], [0, ONE_F32], [ONE_F32, 0], [ONE_F32, ONE_F32], [0, 0.5], [ONE_F32, 0.5],
-             [0.5, 0], [0.5, ONE_F32], [1e-7, 0.5], [0.5, 1e-7]]
-    return np.concatenate([edges, rng.random((n, 2))]).astype(np.float32)
 
 
 ORDINARY = np.array([[1.0, 0.2, -1.0], [-0.3, 1.1, -1.3], [-0.6, -0.8, -0.9]])
@@ -320,6 +275,45 @@ def _hard_cases():
 
 
 HARD = _hard_cases()
+# cases whose solid angle is exactly 0 by geometry (no area, or seen edge-on, or a vertex
+# at the shading point)
+ZERO_SOLID_ANGLE = {"in plane, outside", "in plane, inside", "collinear", "coincident",
+                    "vertex at the shading point"}
+
+
+def reference_solid_angle(name, a, b, c):
+    """The solid angle of hard case ``name`` by a method independent of the code's
+    Van Oosterom-Strackee formula: 0 by geometry; for triangles far smaller than their
+    distance the planar limit area |cos| / d^2 (relative error ~ (size / d)^2 < 1e-11);
+    for slivers, large triangles and triangles seen from afar at a grazing angle a
+    quadrature of h / r^3 over the triangle; else (near 2 pi and pi) Girard's spherical
+    excess."""
+    if name in ZERO_SOLID_ANGLE:
+        return 0.0
+    if name in ("tiny 1e-12 sr", "far 1e6"):
+        n = np.cross(b - a, c - a)
+        g = (a + b + c) / 3
+        return 0.5 * abs(n @ g) / np.linalg.norm(g) ** 3
+    if name in ("nearly collinear", "large and close", "hair above plane, outside"):
+        from scipy import integrate
+        h = -a[2]
+        assert b[2] == c[2] == -h                # the triangle lies in the plane z = -h
+        pts = [a[:2], b[:2], c[:2]]
+        e1, e2 = pts[1] - pts[0], pts[2] - pts[0]
+        jac = abs(e1[0] * e2[1] - e1[1] * e2[0])
+
+        def f(t, s):                             # (s, t) barycentric, t <= 1 - s
+            x, y = pts[0] + s * e1 + t * e2
+            return h / (x * x + y * y + h * h) ** 1.5
+        val, err = integrate.dblquad(f, 0, 1, 0, lambda s: 1 - s, epsabs=0, epsrel=1e-12)
+        return val * jac
+    return girard_solid_angle(a, b, c)
+
+
+# relative agreement of the code's solid angle with the independent reference: float64
+# to the reference's own accuracy; float32 to the trust criterion of
+# experiments/measure_spherical_thresholds.py, inside the trusted range only
+OMEGA_RTOL = {"f64": 1e-9, "f32": 1e-4}
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
@@ -335,10 +329,17 @@ def test_hard_case_is_finite_pdf_exact_and_directions_hit(precision, name):
     back = host(st.invert_spherical_triangle(*args[:3], jit3(w) if precision == "f32" else w))
     assert np.all(np.isfinite(w)) and np.all(np.isfinite(pdf)) and np.all(np.isfinite(back))
     a, b, c = exact(*tri)
-    omega = float(st.spherical_triangle_solid_angle(a, b, c))
-    if omega == 0.0:
+    ref = reference_solid_angle(name, a, b, c)
+    if ref == 0.0:
         assert np.all(pdf == 0.0)
         return
+    omega = float(st.spherical_triangle_solid_angle(a, b, c))
+    assert omega == pytest.approx(ref, rel=OMEGA_RTOL["f64"])
+    if precision == "f32":
+        omega32 = float(host(st.spherical_triangle_solid_angle(*as_inputs("f32", *tri)))[0])
+        if st.MIN_SOLID_ANGLE_F32 <= ref <= st.MAX_SOLID_ANGLE_F32:
+            assert omega32 == pytest.approx(ref, rel=OMEGA_RTOL["f32"])
+    # pdf = 1 / Omega, the float64 solid angle of the same input floats
     np.testing.assert_allclose(pdf * omega, 1.0, rtol=PDF_RTOL[precision])
     assert outside_angle(a, b, c, w).max() <= EDGE_TOL[precision]
 
@@ -356,9 +357,10 @@ def test_hard_case_sample_triangle_follows_the_rule(name):
     assert np.all(used.astype(bool) == trusted)
     assert np.all(np.isfinite(w)) and np.all(np.isfinite(pdf)) and np.all(np.isfinite(dist))
     live = pdf > 0
-    if float(st.spherical_triangle_solid_angle(a, b, c)) == 0.0:
+    if reference_solid_angle(name, a, b, c) == 0.0:
         assert not live.any()
         return
+    assert live.all()
     assert outside_angle(a, b, c, w[live]).max() <= EDGE_TOL["f32"]
     if not trusted:
         # area pdf = dist^2 / (area |cos theta_light|), recomputed in float64
@@ -434,9 +436,7 @@ def test_traces_inside_a_symbolic_loop():
 
 def test_accepts_mitsuba_vector_types():
     mi = pytest.importorskip("mitsuba")
-    if jit_variant("rgb") not in mi.variants():
-        pytest.skip(f"{jit_variant('rgb')} not available")
-    mi.set_variant(jit_variant("rgb"))
+    use_variant("llvm_ad_rgb")   # checks libLLVM before Mitsuba can abort; maps the backend
     a, b, c = (mi.Vector3f(*map(float, v)) for v in ORDINARY)
     w, pdf = st.sample_spherical_triangle(a, b, c, mi.Point2f(0.25, 0.75))
     assert isinstance(w, mi.Vector3f) and isinstance(pdf, mi.Float)
