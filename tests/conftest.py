@@ -1,6 +1,6 @@
 """Shared pytest set-up: Mitsuba variants for the tests that need one, the JIT backend
-they run on, and the ``--benchmark`` switch (benchmarks are skipped by default; they are
-not tests).
+they run on, and helpers several test files use. (Timings are benchmarks, not tests: they
+live in experiments/.)
 
 The Dr.Jit and Mitsuba tests run on the llvm backend (``llvm_ad_*`` variants, Dr.Jit's
 ``drjit.llvm`` types). ``LOWDISC_TEST_BACKEND=cuda`` runs the same tests on the cuda
@@ -38,20 +38,6 @@ def jit_types():
     return importlib.import_module(f"drjit.{JIT_BACKEND}")
 
 
-def pytest_addoption(parser):
-    parser.addoption("--benchmark", action="store_true", default=False,
-                     help="run the timing benchmarks marked @pytest.mark.benchmark")
-
-
-def pytest_collection_modifyitems(config, items):
-    if config.getoption("--benchmark"):
-        return
-    skip = pytest.mark.skip(reason="benchmark: run with --benchmark")
-    for item in items:
-        if "benchmark" in item.keywords:
-            item.add_marker(skip)
-
-
 def use_variant(name: str) -> None:
     """Activate Mitsuba variant ``name`` with lowdisc's plugins, or skip the test saying why
     (no libLLVM >= 19, no GPU, variant not built). An ``llvm_ad_*`` name means the JIT
@@ -74,3 +60,14 @@ def exception_messages(exc: BaseException) -> list[str]:
         out.append(str(exc))
         exc = exc.__cause__ or exc.__context__
     return out
+
+
+def zoneplate_variance(width, height, k=None):
+    """Exact per-pixel variance of the zone plate f = (1 + cos phi)/2, from the exact pixel
+    means: E f^2 = -1/4 + E f + E f_{2k} / 4 (cos^2 = (1 + cos 2 phi)/2)."""
+    import numpy as np
+    from lowdisc import patterns, references
+    k = patterns.zoneplate_k(width, k)
+    mean = references.zoneplate(width, height, k)
+    second = -0.25 + mean + 0.25 * references.zoneplate(width, height, 2.0 * k)
+    return np.maximum(second - mean * mean, 0.0)

@@ -3,17 +3,13 @@ against Mitsuba's own direct integrator."""
 
 import numpy as np
 import pytest
-from conftest import exception_messages, jit_variant
+from conftest import exception_messages, jit_variant, use_variant
 
 mi = pytest.importorskip("mitsuba")
 
 
 def load(scene, colour, **params):
-    from lowdisc import variants
-    try:
-        variants.set_variant(jit_variant(colour))
-    except variants.VariantError as err:
-        pytest.skip(str(err))
+    use_variant(jit_variant(colour))
     from lowdisc.mitsuba.scenes import load_scene
     return load_scene(scene, **params)
 
@@ -128,18 +124,14 @@ def test_seed_change_reuses_the_kernel_in_light_scenes():
             dr.kernel_history()
             for s in range(3):
                 dr.eval(mi.render(sc, seed=s))
-            fresh = [k for k in dr.kernel_history() if not k.get("cache_hit", True)]
+            fresh = [k for k in dr.kernel_history([dr.KernelType.JIT]) if not k["cache_hit"]]
         assert not fresh, (strategy, props, len(fresh))
 
 
 def test_solid_angle_sampling_is_refused_in_scalar_variants():
     """Scalar variants call sample() per sample, where the light table would be rebuilt
     every time: refused at load with the fix; area sampling and emission-only load."""
-    from lowdisc import variants
-    try:
-        variants.set_variant("scalar_rgb")
-    except variants.VariantError as err:
-        pytest.skip(str(err))
+    use_variant("scalar_rgb")
     with pytest.raises(Exception) as info:
         mi.load_dict({"type": "lowdisc_direct"})
     assert any("needs a JIT variant" in m and "light_sampling='area'" in m

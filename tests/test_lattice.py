@@ -210,7 +210,7 @@ def test_which_criterion_reproduces_the_paper_generators():
 
 def test_default_generator_is_the_mindist_choice():
     for n in (16, 64, 100):
-        g = lattice.best_generator(n)
+        g = lattice.best_generator(n, "mindist")
         np.testing.assert_array_equal(lattice.points(n, 2), lattice.points(n, 2, generator=g))
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import JIT_BACKEND, jit_types, jit_variant
+from conftest import JIT_BACKEND, jit_types, jit_variant, use_variant, zoneplate_variance
 
 from lowdisc import patterns, references
 
@@ -32,15 +32,7 @@ GRID = dict(spacing=12.5, line_width=1.5)   # divides neither side: flips cannot
 @pytest.fixture
 def mi():
     mitsuba = pytest.importorskip("mitsuba")
-    from lowdisc import variants
-    try:
-        variants.check_variant(VARIANT)
-        if mitsuba.variant() != VARIANT:
-            mitsuba.set_variant(VARIANT)
-    except Exception as err:           # no LLVM, too old an LLVM, variant not built
-        pytest.skip(f"Mitsuba variant {VARIANT} cannot be used here: {err}")
-    import lowdisc
-    lowdisc.register()          # the pattern textures and the emission-only integrator
+    use_variant(VARIANT)   # skips only for a known reason (no libLLVM >= 19, no GPU, ...)
     return mitsuba
 
 
@@ -58,12 +50,6 @@ def render(mi, scene: str, sampler: str, **params) -> np.ndarray:
     return _RENDERS[key]
 
 
-def zoneplate_variance(width, height, k=None):
-    """Exact per-pixel variance of f = (1 + cos phi)/2: E f^2 = -1/4 + E f + E f_{2k} / 4."""
-    k = patterns.zoneplate_k(width, k)
-    mean = references.zoneplate(width, height, k)
-    second = -0.25 + mean + 0.25 * references.zoneplate(width, height, 2.0 * k)
-    return np.maximum(second - mean * mean, 0.0)
 
 
 def reference_and_variance(scene):
@@ -209,13 +195,10 @@ def test_texture_rejects_bad_parameters(mi, params, name):
 # --- the float32 kernel form of the patterns ---
 
 def llvm_float():
-    try:
-        from lowdisc import variants
-        if JIT_BACKEND == "llvm" and variants.llvm_version() is None:
-            raise RuntimeError("no libLLVM")
-        return jit_types().Float
-    except Exception as err:
-        pytest.skip(f"Dr.Jit's {JIT_BACKEND} backend is unavailable: {err}")
+    from lowdisc import variants
+    if JIT_BACKEND == "llvm" and variants.llvm_version() is None:
+        pytest.skip("Dr.Jit's llvm backend has no libLLVM here")
+    return jit_types().Float
 
 
 @pytest.mark.parametrize("width,height", [(512, 512), (4096, 4096), (513, 511)])

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import zoneplate_variance
 from scipy import integrate
 
 from lowdisc import patterns, references
@@ -22,12 +23,6 @@ from lowdisc.references.zoneplate import axis_integrals
 
 # --- helpers ---
 
-def zoneplate_variance(width, height, k=None):
-    """Exact per-pixel variance of f = (1 + cos phi)/2: E f^2 = -1/4 + E f + E f_{2k} / 4."""
-    k = patterns.zoneplate_k(width, k)
-    mean = references.zoneplate(width, height, k)
-    second = -0.25 + mean + 0.25 * references.zoneplate(width, height, 2.0 * k)
-    return np.maximum(second - mean * mean, 0.0)
 
 
 def grid_variance(width, height, spacing, line_width):

@@ -4,7 +4,7 @@ multi-pass rendering there too."""
 
 import numpy as np
 import pytest
-from conftest import exception_messages, jit_variant
+from conftest import exception_messages, jit_variant, use_variant
 
 mi = pytest.importorskip("mitsuba")
 
@@ -12,11 +12,7 @@ SIZE, SPP = 12, 16
 
 
 def render(variant, sampler, seed, **integrator):
-    from lowdisc import variants
-    try:
-        variants.set_variant(variant)
-    except variants.VariantError as err:
-        pytest.skip(str(err))
+    use_variant(variant)
     from lowdisc.mitsuba.scenes import load_scene
     scene = load_scene("zoneplate", sampler=sampler, spp=SPP, width=SIZE, height=SIZE)
     if integrator:

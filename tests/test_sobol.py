@@ -106,7 +106,7 @@ def test_floats_stay_below_one_for_the_worst_words():
 
 
 def test_pixel_words_numpy_equals_drjit():
-    drjit = pytest.importorskip("drjit")
+    pytest.importorskip("drjit")
     UInt32 = jit_types().UInt32
     rng = np.random.default_rng(1)
     j = np.tile(np.arange(16, dtype=np.uint32), 8)

@@ -7,50 +7,14 @@ import math
 import drjit as dr
 import numpy as np
 import pytest
-from conftest import jit_types, jit_variant
+from conftest import use_variant
+from spherical_common import (EDGE_TOL, ONE_F32, ONE_F64, PDF_RTOL, PRECISIONS, Array2f,
+                              Float, UInt32, as_inputs, exact, host, jit2, jit3,
+                              u_grid_with_edges)
 from scipy import stats
 
 from lowdisc.sampling.polygon_irradiance import polygon_irradiance
 from lowdisc.sampling import spherical_rectangle as sr
-
-_jit = jit_types()
-Array2f, Array3f, Float, UInt32 = _jit.Array2f, _jit.Array3f, _jit.Float, _jit.UInt32
-
-ONE_F32 = float(np.nextafter(np.float32(1), np.float32(0)))
-ONE_F64 = float(np.nextafter(1.0, 0.0))
-# Directions may lie outside the rectangle by rounding only: float64 by 1e-13 rad, float32
-# by 3e-7 rad (5 ulps of a unit vector; experiments/measure_spherical_thresholds.py saw at
-# most 1.0e-7 rad float32, 2.4e-12 rad float64 at 1e-24 sr, in the trusted range).
-EDGE_TOL = {"f64": 1e-13, "f32": 3e-7}
-PDF_RTOL = {"f64": 1e-12, "f32": 2e-6}
-PRECISIONS = ("f64", "f32")
-
-
-def jit3(a):
-    a = np.asarray(a, np.float32).reshape(-1, 3)
-    return Array3f(Float(a[:, 0]), Float(a[:, 1]), Float(a[:, 2]))
-
-
-def jit2(u):
-    u = np.asarray(u, np.float32).reshape(-1, 2)
-    return Array2f(Float(u[:, 0]), Float(u[:, 1]))
-
-
-def host(v):
-    """numpy float64 with the vector on the last axis, from numpy or Dr.Jit results."""
-    a = np.asarray(v, dtype=np.float64)
-    return a.T if type(v).__module__.startswith("drjit") and a.ndim == 2 else a
-
-
-def as_inputs(precision, *arrays):
-    arrays = [np.asarray(a, np.float32) for a in arrays]
-    if precision == "f64":
-        return [a.astype(np.float64) for a in arrays]
-    return [jit3(a) if a.shape[-1] == 3 else jit2(a) for a in arrays]
-
-
-def exact(*arrays):
-    return [np.asarray(a, np.float32).astype(np.float64) for a in arrays]
 
 
 def corner_formula_solid_angle(x0, x1, y0, y1, h):
@@ -85,13 +49,6 @@ def outside_angle(corner, ex, ey, point, w):
     for n in normals:
         worst = np.maximum(worst, -(w @ (side * n / np.linalg.norm(n))))
     return np.maximum(worst, 0.0)
-
-
-def u_grid_with_edges(n, seed):
-    rng = np.random.default_rng(seed)
-    edges = [[0, 0], [0, ONE_F32], [ONE_F32, 0], [ONE_F32, ONE_F32], [0, 0.5], [ONE_F32, 0.5],
-             [0.5, 0], [0.5, ONE_F32], [1e-7, 0.5], [0.5, 1e-7]]
-    return np.concatenate([edges, rng.random((n, 2))]).astype(np.float32)
 
 
 # A tilted 1.5 x 0.75 rectangle below the shading point: corner, ex, ey, shading point.
@@ -322,6 +279,7 @@ def test_fallback_thresholds_are_ordered_and_inside_zero_two_pi():
                    (sr.MIN_SOLID_ANGLE_F64, sr.MAX_SOLID_ANGLE_F64)):
         assert 0 < lo < hi < 2 * math.pi
     assert sr.MIN_SOLID_ANGLE_F64 < sr.MIN_SOLID_ANGLE_F32
+    assert sr.MAX_SOLID_ANGLE_F64 > sr.MAX_SOLID_ANGLE_F32
 
 
 # ---------------------------------------------------------------------------------------
@@ -373,9 +331,7 @@ def test_traces_inside_a_symbolic_loop():
 
 def test_mitsuba_types_in_a_loop_for_both_strategies():
     mi = pytest.importorskip("mitsuba")
-    if jit_variant("rgb") not in mi.variants():
-        pytest.skip(f"{jit_variant('rgb')} not available")
-    mi.set_variant(jit_variant("rgb"))
+    use_variant("llvm_ad_rgb")   # checks libLLVM before Mitsuba can abort; maps the backend
     corner, ex, ey, x = (mi.Point3f(*map(float, v)) for v in ORDINARY)
     results = {}
     for strategy in sr.STRATEGIES:

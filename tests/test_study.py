@@ -1,8 +1,6 @@
 """The study runner and the `lowdisc` command: resume, atomic results, bad input."""
 
 import json
-import os
-from pathlib import Path
 
 import pytest
 from conftest import jit_variant
