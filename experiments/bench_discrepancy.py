@@ -10,12 +10,10 @@ with each value, and the machine it ran on.
 
 from __future__ import annotations
 
-import os
 import platform
-import statistics
-import time
 
 import numpy as np
+from _bench import cores, cpu_name, median_time
 
 from lowdisc.metrics import l2_star_discrepancy, paper_discrepancy, star_discrepancy
 from lowdisc.sequences import sobol
@@ -29,24 +27,12 @@ MEASURES = (("star_discrepancy", star_discrepancy),
 
 def median_seconds(function, points) -> tuple[float, float]:
     """(median wall time over REPEATS calls, the value returned)."""
-    times = []
-    for _ in range(REPEATS):
-        start = time.perf_counter()
-        value = function(points)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), value
+    value = function(points)   # also the warm-up
+    return median_time(lambda: function(points), REPEATS, warmup=False), value
 
 
 def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as info:
-            names = [line.split(":", 1)[1].strip() for line in info if line.startswith("model name")]
-        if names:
-            cpu = names[0]
-    except OSError:
-        pass
-    return (f"{cpu}, {os.cpu_count()} logical cores; {platform.system()} {platform.release()}; "
+    return (f"{cpu_name()}, {cores()} logical cores; {platform.system()} {platform.release()}; "
             f"Python {platform.python_version()}, numpy {np.__version__}")
 
 

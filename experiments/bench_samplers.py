@@ -20,7 +20,6 @@ import argparse
 import json
 import platform
 import statistics
-import time
 from pathlib import Path
 
 LOWDISC = ("sobol", "gfsr", "lattice", "hammersley", "halton")
@@ -28,12 +27,9 @@ BUILTIN = ("independent", "stratified", "multijitter", "ldsampler")
 
 
 def render_once(scene, seed):
-    import drjit as dr
-    import mitsuba as mi
-    start = time.perf_counter()
-    dr.eval(mi.render(scene, seed=seed))
-    dr.sync_thread()
-    return time.perf_counter() - start
+    """Seconds of one render, to the end of its kernel (the study's timer)."""
+    from lowdisc.study.rendering import timed_render
+    return timed_render(scene, seed)[1]
 
 
 def interleaved_timings(scenes, repeats):
@@ -49,7 +45,7 @@ def interleaved_timings(scenes, repeats):
                 dr.kernel_history()  # clear
                 times[k].append(render_once(sc, r))
                 history = dr.kernel_history([dr.KernelType.JIT])
-                fresh[k] += sum(1 for h in history if not h.get("cache_hit", True))
+                fresh[k] += sum(1 for h in history if not h["cache_hit"])
     return [(w, statistics.median(t), f) for w, t, f in zip(warm, times, fresh)]
 
 

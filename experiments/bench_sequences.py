@@ -15,12 +15,11 @@ import argparse
 import json
 import os
 import platform
-import statistics
-import time
 import warnings
 from pathlib import Path
 
 import numpy as np
+from _bench import median_time
 
 NUMPY_CASES = [("sobol", "none"), ("sobol", "owen"), ("gfsr", "none"), ("gfsr", "xor"),
                ("lattice", "none"), ("hammersley", "none"), ("halton", "none"),
@@ -30,14 +29,6 @@ JIT_CASES = [("sobol", "none"), ("sobol", "owen"), ("gfsr", "xor"), ("lattice", 
 SPP = 256
 
 
-def median_time(fn, repeats):
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def scipy_cases(n):

@@ -13,13 +13,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import platform
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
+from _bench import cores, cpu_name, median_time
 
 from lowdisc.sampling import spherical_rectangle as sr
 from lowdisc.sampling import spherical_triangle as st
@@ -29,31 +27,14 @@ RECTANGLE = (np.array([-0.6, -0.5, 1.0]), np.array([1.5, 0.0, 0.0]), np.array([0
 
 
 def machine() -> dict:
-    info = {"platform": platform.platform(), "processor": platform.processor() or "unknown",
-            "cpu_count": os.cpu_count(), "python": platform.python_version(),
-            "numpy": np.__version__}
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    info["cpu"] = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
+    info = {"platform": platform.platform(), "cpu": cpu_name(), "cpu_count": cores(),
+            "python": platform.python_version(), "numpy": np.__version__}
     import drjit as dr
     info["drjit"] = dr.__version__
     info["llvm"] = ".".join(map(str, dr.detail.llvm_version()))
     return info
 
 
-def _timed(fn, repeats):
-    fn()                                            # warm-up (and kernel compilation)
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def cases(n, seed=0):
@@ -125,7 +106,7 @@ def main(argv=None):
     for backend, runs in (("numpy float64", numpy_runs(points, u)),
                           ("drjit llvm float32", drjit_runs(points, u))):
         for name, fn in runs.items():
-            seconds = _timed(fn, args.repeats)
+            seconds = median_time(fn, args.repeats)
             rows.append({"backend": backend, "case": name, "seconds": seconds,
                          "samples_per_second": n / seconds})
             print(f"{backend:20s} {name:26s} {seconds * 1e3:9.1f} ms  {n / seconds / 1e6:8.2f} M/s")

@@ -35,7 +35,6 @@ def _str_list(text: str) -> tuple[str, ...]:
 # -- lowdisc sequences ----------------------------------------------------------------
 
 def cmd_sequences(args) -> int:
-    import numpy as np
     from . import sequences
     from .metrics import discrepancy
     counts = _int_list(args.n, "n")
