@@ -44,6 +44,15 @@ def main() -> None:
         for n in SIZES:
             seconds, value = median_seconds(function, sobol.points(n, 2))
             print(f"{name:<22}{n:>6}{seconds:>12.4f}{value:>14.6g}")
+    # The paper's Table 3 row for good lattice points, with the paper's own generators
+    # (its figures use (16, 7) and (64, 13)); the study's row uses our default generator.
+    from lowdisc.sequences import lattice
+    print("\nthe paper's estimator (65536 boxes, mean of 64 seeds) for the paper's generators")
+    for n, g, published in ((16, 7, 0.0424), (64, 13, 0.01125)):
+        pts = lattice.points(n, 2, generator=g)
+        value = np.mean([paper_discrepancy(pts, draws=65536, seed=i) for i in range(64)])
+        print(f"lattice N={n:<4} g={g:<4} ours {value:.4g}   paper {published}   "
+              f"(our default generator for N={n}: g={lattice.best_generator(n, 'mindist')})")
 
 
 if __name__ == "__main__":
