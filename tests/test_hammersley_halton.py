@@ -195,7 +195,7 @@ def test_owen_is_nested_and_depends_on_the_prefix(base):
     assert depends[1] >= 4 and depends[2] >= 4 and depends[3] >= 4
 
 
-@pytest.mark.parametrize("scramble", ["permute", "owen"])
+@pytest.mark.parametrize("scramble", ["permute", "owen", "affine"])
 @pytest.mark.parametrize("base", [5, 7])
 def test_digit_maps_send_two_digits_to_a_uniform_pair(scramble, base):
     # the affine maps are 2-transitive: for digits 0 and 1 (indices 0 and 1, first digit,
@@ -215,7 +215,7 @@ def test_digit_maps_send_two_digits_to_a_uniform_pair(scramble, base):
     assert np.all((shifted[1] - shifted[0]) % base == 1)
 
 
-@pytest.mark.parametrize("scramble", ["shift", "permute", "owen"])
+@pytest.mark.parametrize("scramble", ["shift", "permute", "owen", "affine"])
 @pytest.mark.parametrize("base", [2, 3, 5, 31])
 def test_scrambled_point_is_uniform(scramble, base):
     seeds = np.arange(4000, dtype=np.uint32)
@@ -226,7 +226,7 @@ def test_scrambled_point_is_uniform(scramble, base):
         assert stats.chisquare(counts).statistic < stats.chi2.isf(P_FAIL, 19)
 
 
-@pytest.mark.parametrize("scramble", ["shift", "permute", "owen"])
+@pytest.mark.parametrize("scramble", ["shift", "permute", "owen", "affine"])
 def test_random_tail_is_uniform_within_the_last_digit(scramble):
     # with 2 digits in base 3 the point's position inside its 1/9 cell is the tail
     seeds = np.arange(4000, dtype=np.uint32)
@@ -237,7 +237,7 @@ def test_random_tail_is_uniform_within_the_last_digit(scramble):
     assert stats.chisquare(counts).statistic < stats.chi2.isf(P_FAIL, 15)
 
 
-@pytest.mark.parametrize("scramble", ["permute", "owen"])
+@pytest.mark.parametrize("scramble", ["permute", "owen", "affine"])
 @pytest.mark.parametrize("base", [3, 7])
 def test_scrambled_strata_survive_at_float_resolution(scramble, base):
     # the first b^k points keep one point per interval at every level k <= digits
@@ -247,6 +247,88 @@ def test_scrambled_strata_survive_at_float_resolution(scramble, base):
         w = ri.scrambled_radical_inverse_words(idx, base, scramble, seed, digits=k)
         for level in range(1, k + 1):
             assert one_per_cell(w[: base ** level], base ** level)
+
+
+def pair_digit_counts(scramble, base, x, x2, k, digits, width=2, seeds=6000):
+    """Counts of the joint digits k..k+width-1 of the points of indices x and x2 (which
+    first differ in digit k) over ``seeds`` seeds; asserts that digits 0..k-1 agree."""
+    s = np.arange(seeds, dtype=np.uint32)
+    w = [ri.scrambled_radical_inverse_words(np.full(seeds, i, np.uint32), base, scramble, s,
+                                            digits=digits) for i in (x, x2)]
+    for level in range(k):
+        assert np.array_equal(level_digit(w[0], base, level), level_digit(w[1], base, level))
+    code = np.zeros(seeds, dtype=np.int64)
+    for level in range(k, k + width):
+        for v in w:
+            code = code * base + level_digit(v, base, level).astype(np.int64)
+    return np.bincount(code, minlength=base ** (2 * width))
+
+
+def owen_pair_statistic(counts, base, width=2):
+    """Chi-square of the counts against Owen's pairwise law for digits k.. of two points
+    whose indices first differ in digit k: digit k a uniform pair of distinct digits, the
+    later digits independent uniform pairs. Cells the law forbids must be empty."""
+    allowed = np.ones((base,) * (2 * width), dtype=bool)
+    for d in range(base):
+        allowed[d, d] = False  # digit k: (first point, second point) never equal
+    allowed = allowed.ravel()
+    assert counts[~allowed].sum() == 0
+    return stats.chisquare(counts[allowed]).statistic, allowed.sum() - 1
+
+
+AFFINE_PAIRS = [  # (base, digits, index, index, first differing digit)
+    (3, 4, 5, 5 + 3 * 2, 1),            # fast path: a n + c mod 3^4
+    (3, 4, 0, 1, 0),
+    (3, 4, 20, 20 + 27, 3),
+    (5, 3, 7, 7 + 25 * 4, 2),
+    (2, 32, 6, 6 + 8, 3),               # base 2 over the whole word
+    (3, 13, 100, 100 + 3 ** 10, 10),    # beyond the affine digits: the nested chain
+    (3, 13, 100, 100 + 3 ** 11, 11),
+    (3, 13, 100, 100 + 2 * 3 ** 4, 4),  # first difference inside the affine part, digits
+]                                       # beyond it must still be independent uniform
+
+
+@pytest.mark.parametrize("base,digits,x,x2,k", AFFINE_PAIRS)
+def test_affine_scramble_has_owens_pairwise_law(base, digits, x, x2, k):
+    # what makes its variance Owen's (radical_inverse's proof); a random digit
+    # permutation ("permute", not nested) fails the same check: it maps equal later digits
+    # of the two points to equal digits
+    width = 2 if k + 2 <= digits else 1
+    counts = pair_digit_counts("affine", base, x, x2, k, digits, width)
+    stat, dof = owen_pair_statistic(counts, base, width)
+    assert stat < stats.chi2.isf(P_FAIL, dof), (stat, dof)
+    if base > 2 and width == 2:
+        counts = pair_digit_counts("permute", base, x, x2, k, digits, width)
+        stat, dof = owen_pair_statistic(counts, base, width)
+        assert stat > stats.chi2.isf(P_FAIL, dof)
+
+
+def test_affine_and_owen_halton_variances_agree():
+    # Same pairwise law, so the same variance: the estimator variance of a smooth
+    # integrand over 72 pixel samples agrees between "affine" and "owen" (two-sided F test
+    # at P_FAIL), while both beat plain Monte Carlo by far.
+    n, pixels = 72, 4000
+    j = np.tile(np.arange(n, dtype=np.uint32), pixels)
+    key = np.repeat(np.arange(pixels, dtype=np.uint32) * np.uint32(2654435761), n)
+
+    def f(x, y):
+        return np.exp(x * y) + np.sin(3 * x + y)
+
+    var = {}
+    for scramble in ("affine", "owen"):
+        for pair in (0, 2):
+            x, y = (arrays.to_float64(w) for w in halton.pixel_words(j, pair, n, scramble,
+                                                                      key))
+            est = f(x, y).reshape(pixels, n).mean(axis=1)
+            var[scramble, pair] = est.var(ddof=1)
+    lo, hi = stats.f.ppf([P_FAIL / 2, 1 - P_FAIL / 2], pixels - 1, pixels - 1)
+    rng = np.random.default_rng(1)
+    u = rng.random((pixels, n, 2))
+    mc = f(u[..., 0], u[..., 1]).mean(axis=1).var(ddof=1)
+    for pair in (0, 2):
+        ratio = var["affine", pair] / var["owen", pair]
+        assert lo < ratio < hi, (pair, ratio)
+        assert var["affine", pair] < mc / 20, (pair, var["affine", pair], mc)
 
 
 def test_numpy_and_drjit_words_are_identical():
@@ -345,7 +427,7 @@ def test_hammersley_scrambled_points_are_uniform(scramble):
 
 # --- Halton ------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("scramble", ["none", "permute", "owen"])
+@pytest.mark.parametrize("scramble", ["none", "permute", "owen", "affine"])
 def test_halton_prefixes_fill_the_intervals_of_each_base(scramble):
     dims = 6  # bases 2, 3, 5, 7, 11, 13
     for seed in (range(1) if scramble == "none" else range(3)):
@@ -361,7 +443,7 @@ def test_halton_prefixes_fill_the_intervals_of_each_base(scramble):
                 k += 1
 
 
-@pytest.mark.parametrize("scramble", ["none", "permute", "owen"])
+@pytest.mark.parametrize("scramble", ["none", "permute", "owen", "affine"])
 def test_halton_2d_prefixes_fill_the_crt_grid(scramble):
     for seed in (range(1) if scramble == "none" else range(3)):
         w = words_of(halton.points(3456, 2, scramble, seed))
@@ -393,12 +475,12 @@ def test_halton_largest_index_below_one_in_every_dimension():
         assert p.shape == (1, halton.MAX_DIM) and np.all(p < 1.0) and np.all(p >= 0.0)
 
 
-@pytest.mark.parametrize("scramble", ["permute", "owen"])
+@pytest.mark.parametrize("scramble", ["permute", "owen", "affine"])
 def test_halton_scrambled_estimates_are_unbiased(scramble):
     assert_unbiased([smooth(halton.points(50, 4, scramble, s)).mean() for s in range(300)], 1.0)
 
 
-@pytest.mark.parametrize("scramble", ["permute", "owen"])
+@pytest.mark.parametrize("scramble", ["permute", "owen", "affine"])
 def test_halton_scrambled_points_are_uniform(scramble):
     w = np.array([words_of(halton.points(1, 3, scramble, s, start=7))[0] for s in range(1500)])
     for d in range(3):

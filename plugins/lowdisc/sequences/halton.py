@@ -9,9 +9,12 @@ points keeps the earlier ones.
 
 Randomisations (``scramble``): ``"none"``; ``"permute"``, an independent random permutation
 of the digits at each position of each base (Faure and Tezuka 2002); ``"owen"``, nested
-uniform scrambling in each base (Owen 1995). Both map the intervals of every base-b level
-onto intervals of that level, so the stratification above survives them; see
-``radical_inverse`` for the affine digit maps and the random tail.
+uniform scrambling in each base (Owen 1995), one hash per digit; ``"affine"`` (the
+default), the index mapped by a n + c mod b^D in each base before its radical inverse,
+which has exactly the pairwise law of Owen's scrambling, hence the same variance for any
+integrand, at the cost of a multiply-add instead of a hash per digit. All map the
+intervals of every base-b level onto intervals of that level, so the stratification above
+survives them; see ``radical_inverse`` for the digit maps, the proof, and the random tail.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import numpy as np
 
 from . import arrays, hashing, radical_inverse
 
-SCRAMBLES = ("none", "permute", "owen")
+SCRAMBLES = ("none", "permute", "owen", "affine")
 MAX_DIM = len(radical_inverse.PRIMES)
 MAX_INDEX = radical_inverse.MAX_INDEX
 
@@ -72,7 +75,9 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
 
 # --- the per-pixel form used by the Mitsuba sampler (contract in sequences/__init__.py) ---
 
-DEFAULT_SCRAMBLE = "owen"
+# "affine" has the variance of "owen" (same pairwise law, radical_inverse's proof; measured
+# in tests/test_hammersley_halton.py) at a third of its kernel cost
+DEFAULT_SCRAMBLE = "affine"
 EXTENSIBLE = True
 
 
@@ -127,9 +132,13 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     in large bases are stratified only at scales b^k, far coarser than a pixel's sample
     count needs (bases 53 and 59 form a grid only at 3127 points), and a runtime pair would
     need a runtime base: gathered division constants and a digit loop unrolled for base 2's
-    worst case in every pair. The padded (2, 3) pair is both better stratified and cheaper:
-    bits base-2 steps (a bit reversal and a hash) and ceil(log3(2^bits)) base-3 digits with
-    constant divisors, and no table, so every pair index is valid.
+    worst case in every pair. The padded (2, 3) pair is both better stratified and cheaper,
+    and every pair index is valid. Its cost, per pair, with the default ``"affine"``
+    scramble: in base 2 a multiply-add and a bit reversal; in base 3 a multiply-add modulo
+    3^D (D = ceil(log3(2^bits)) digits) and one read of a table of 3^D cell words
+    (D <= 10, i.e. capacities up to 3^10 = 59049; larger ones add digit-by-digit steps);
+    five hashes in all, against one per digit and base with ``"owen"``. Measured in a
+    render (experiments/bench_samplers.py), it costs what ``sobol`` costs.
 
     ``capacity`` (default ``n``) bounds the indices the pixel will ever use (j < capacity);
     the words depend on it (digit count and shuffle width), not on ``n``, so keep it fixed
@@ -153,12 +162,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
         pk = hashing.hash_words(pair_word, _TAG_NONE)
     else:
         pk = hashing.hash_combine(hashing.word(key, like=j), pair_word)
-    if _is_int(pair) and pair == 0:
-        i = j
-    else:
-        i = hashing.shuffle_low_bits(j, pk ^ 0x1, bits)
-        if not _is_int(pair):
-            i = arrays.select(pair == 0, j, i)
+    i = hashing.padding_index(j, pair, pk ^ 0x1, bits)
     if scramble == "none":
         if not (_is_int(pixel) and pixel == 0):
             # a global index can be any word: every digit of a 32-bit index
@@ -170,6 +174,12 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
                 radical_inverse.radical_inverse_words(i, 3, digits=digits3))
     if base is not None:
         raise ValueError("a halton look-up table supports scramble 'none' only")
+    if scramble == "affine":
+        # base 2 over all 32 digits (a n + c wraps modulo 2^32: no tail to draw); the
+        # bases draw from disjoint hash streams of the one key
+        return (radical_inverse.scrambled_radical_inverse_words(i, 2, scramble, pk,
+                                                                radical_inverse.WORD_BITS),
+                radical_inverse.scrambled_radical_inverse_words(i, 3, scramble, pk, digits3))
     return (radical_inverse.scrambled_radical_inverse_words(i, 2, scramble, pk ^ 0x2, digits2),
             radical_inverse.scrambled_radical_inverse_words(i, 3, scramble, pk ^ 0x3, digits3))
 

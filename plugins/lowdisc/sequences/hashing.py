@@ -152,6 +152,16 @@ def shuffle_low_bits(j, key, bits: int):
     return nested_uniform_scramble(j << (32 - bits), key) >> (32 - bits)
 
 
+def padding_index(j, pair, key, bits: int):
+    """The index a padded sequence reads for sample j in dimension pair ``pair``: j itself
+    in pair 0 (the position in the pixel is the sequence's own prefix), ``shuffle_low_bits``
+    of j keyed by ``key`` in later pairs. ``pair`` is a Python int, or a JIT word inside
+    symbolic loops, where the choice is made per lane."""
+    if _is_int(pair):
+        return j if pair == 0 else shuffle_low_bits(j, key, bits)
+    return arrays.select(pair == 0, j, shuffle_low_bits(j, key, bits))
+
+
 PERMUTE_ROUNDS = 6
 
 

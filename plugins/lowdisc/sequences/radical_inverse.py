@@ -26,6 +26,24 @@ Randomisations (``scramble``), hash-based and keyed by a seed word:
   k, keyed by (seed, base, k) (Faure and Tezuka 2002; Matousek 1998).
 - ``"owen"``: nested uniform scrambling (Owen 1995): the permutation of digit k is keyed by
   (seed, base, k, digits 0..k-1), so points that share a digit prefix share its permutation.
+- ``"affine"``: the index n is replaced by a n + c mod b^D, with a a uniform unit (not
+  divisible by b) and c uniform, before its radical inverse is taken; the digits beyond
+  D get a random tail. This has exactly the *pairwise* law of Owen's scrambling (proof
+  below), which is all the variance of an estimator depends on, at the cost of one
+  multiply-add where "owen" hashes every digit; see ``affine_digits`` for D.
+
+Why "affine" is Owen's scrambling to second order. Write y = sigma(n) for the scrambled
+index, whose digit k is digit k of the point. For two indices whose digits first differ
+at position k, Owen's scrambling gives y uniform, and y' agreeing with y in digits 0..k-1,
+different in digit k, independent uniform beyond: equivalently (no borrow reaches digit k)
+y uniform and y - y' mod b^D uniform over the b^k multiples b^k v with v a unit mod
+b^(D-k), independent of y. The affine map gives y - y' = a (n - n') = b^k (a u) with u a
+unit, and a u is a uniform unit because a is and units form a group; y is uniform and
+independent of a because c is. So every pair of points has the same joint law under
+both, hence every estimator sum_i f(x_i) / N has the same mean and variance (triples
+differ, which no variance sees). Strata survive too: a n + c mod b^k is a bijection of
+the residues mod b^k, so b^k consecutive indices still give one point per interval of
+level k.
 
 The permutations are affine maps d -> (a d + c) mod b, a in 1..b-1, c in 0..b-1, for prime
 b. They form a sharply 2-transitive group: one digit goes to a uniform digit, two distinct
@@ -60,7 +78,7 @@ import numpy as np
 
 from . import arrays, hashing
 
-SCRAMBLES = ("none", "shift", "permute", "owen")
+SCRAMBLES = ("none", "shift", "permute", "owen", "affine")
 WORD_BITS = 32
 MAX_INDEX = (1 << WORD_BITS) - 1
 MAX_BASE = 1 << 16
@@ -102,7 +120,7 @@ def _check_base(base, scramble: str = "none") -> int:
     if not _is_int(base) or not 2 <= base < MAX_BASE:
         raise ValueError(f"base must be an integer in 2..{MAX_BASE - 1}, got {base!r}")
     base = int(base)
-    if scramble in ("permute", "owen") and not _is_prime(base):
+    if scramble in ("permute", "owen", "affine") and not _is_prime(base):
         raise ValueError(f"scramble {scramble!r} needs a prime base (its digit maps are "
                          f"affine maps mod b), got base {base}")
     return base
@@ -240,6 +258,27 @@ def _digit_terms(digit_list, base: int) -> list:
     return terms
 
 
+# Device copies of the small tables below (_reversed_digits, _cell_words), per array type.
+_DEVICE_TABLES: dict = {}
+
+
+def _lookup(table: np.ndarray, index):
+    """table[index] for word indices: numpy indexing, or a gather from a device copy."""
+    if arrays.is_jit(index):
+        return arrays.gather(table, index, _DEVICE_TABLES)
+    return table[np.asarray(index, dtype=np.int64)]
+
+
+def _digits(q, base: int, count: int):
+    """The ``count`` lowest base-b digits of words q (lowest first), and q // b^count."""
+    digits = []
+    for _ in range(count):
+        q_next = _divide(q, base)
+        digits.append(q - q_next * base)
+        q = q_next
+    return digits, q
+
+
 @lru_cache(maxsize=64)
 def _reversed_digits(base: int, k: int) -> np.ndarray:
     """R[r]: the k base-b digits of r (r < b^k) read in reverse, as an integer."""
@@ -253,20 +292,22 @@ def _reversed_digits(base: int, k: int) -> np.ndarray:
     return out
 
 
-def _grouped_terms(index: np.ndarray, base: int, digits: int) -> list:
-    """Horner terms of unscrambled numpy words, k digits per step instead of one.
+def _grouped_terms(index, base: int, digits: int) -> list:
+    """Horner terms of unscrambled words, k digits per step instead of one.
 
-    A group of k index digits is one term R (its digits reversed, from a table) of radix
-    B = b^k <= 2^16, and the same exact step applies. Same words as one digit per step,
-    several times faster in small bases, which numpy's whole-array passes reward.
+    A group of k index digits is one term R (its digits reversed, read from a table of
+    b^k <= 2^16 words: a gather in kernels) of radix B = b^k, and the same exact step
+    applies. Same words as one digit per step, several times faster in small bases: in
+    base 3 a 32-bit index takes 3 divisions and 3 table reads instead of 21 divisions.
     """
     k = _group_size(base)
     sizes = [k] * (digits // k) + ([digits % k] if digits % k else [])
     terms, q = [], index
     for size in sizes:
         big = base ** size
-        q_next = q // np.uint32(big)
-        terms.append((_reversed_digits(base, size)[q - q_next * np.uint32(big)], big))
+        q_next = _divide(q, big)
+        r = q - q_next * big
+        terms.append((_lookup(_reversed_digits(base, size), r), big))
         q = q_next
     return terms
 
@@ -315,6 +356,8 @@ def scrambled_radical_inverse_words(index, base: int, scramble: str = "none", se
 
 
 def _words(index, base: int, scramble: str, seed, digits: int):
+    if scramble == "affine":
+        return _affine_words(index, base, seed, digits)
     if base == 2:
         w = arrays.brev(index if digits == WORD_BITS else index & ((1 << digits) - 1))
         if scramble == "none":
@@ -327,17 +370,8 @@ def _words(index, base: int, scramble: str, seed, digits: int):
     jit = arrays.is_jit(index)
     if scramble == "none":
         zero = type(index)(0) if jit else np.zeros_like(index)
-        if not jit:
-            return _horner(_grouped_terms(index, base, digits), zero)
-    digit_list = []
-    q = index
-    for _ in range(digits):
-        q_next = _divide(q, base)
-        digit_list.append(q - q_next * base)
-        q = q_next
-    if scramble == "none":
-        return _horner(_digit_terms(digit_list, base), zero)
-
+        return _horner(_grouped_terms(index, base, digits), zero)
+    digit_list, _ = _digits(index, base, digits)
     seed = _as_key(seed, index)
     if scramble == "owen":
         h = hashing.hash_words(seed, base, _TAG_OWEN)
@@ -352,6 +386,73 @@ def _words(index, base: int, scramble: str, seed, digits: int):
                      for k, d in enumerate(digit_list)]
         tail_hash = _combine(h0, 2 * digits + 1)
     return _horner(_digit_terms(scrambled, base), _tail(tail_hash, base ** digits))
+
+
+def affine_digits(base: int) -> int:
+    """Digits D that the affine scramble maps with one 32-bit multiply-add: 32 in base 2
+    (a n + c wraps modulo 2^32, which 2^D divides), else the most with b^D <= 2^16, so that
+    a n + c < b^2D fits a word (10 in base 3, 6 in base 5). Digits beyond it, which only
+    indices of b^D and more have, are scrambled digit by digit as in ``"owen"``, keyed by
+    the affine part's result, so the pairwise law stays Owen's."""
+    base = _check_base(base)
+    if base == 2:
+        return WORD_BITS
+    k = 1
+    while base ** (k + 1) <= MAX_BASE:
+        k += 1
+    return k
+
+
+@lru_cache(maxsize=64)
+def _cell_words(base: int, digits: int) -> np.ndarray:
+    """Words of Phi_b(z) with ``digits`` digits for every z < b^digits (<= 2^16 entries):
+    the lower edge of the cell of each scrambled index, read by one gather in kernels."""
+    z = np.arange(base ** digits, dtype=np.uint32)
+    out = np.ascontiguousarray(radical_inverse_words(z, base, digits=digits))
+    out.setflags(write=False)
+    return out
+
+
+
+
+def _affine_words(index, base: int, seed, digits: int):
+    """Words of the affine scramble (module doc) of ``index`` with ``digits`` digits."""
+    key = _as_key(seed, index)
+    d_aff = min(digits, affine_digits(base))
+    # Hashes of (seed, base) draw a and c; the tail of a point, a hash of (h_c, z), and
+    # the digit chain beyond D, from (h_a, z), are per point, as in "owen".
+    h_a = hashing.hash_combine(key, 2 * base)
+    h_c = hashing.hash_combine(key, 2 * base + 1)
+    if base == 2:
+        # a uniform odd, c uniform; a n + c wraps modulo 2^32, which 2^D divides
+        z = (h_a | 1) * index + h_c
+        if d_aff == WORD_BITS:
+            return arrays.brev(z)
+        # the D digits of z reversed into the top D bits, a uniform tail below them
+        z = z & ((1 << d_aff) - 1)
+        return arrays.brev(z) | (hashing.hash_combine(h_c, z) >> d_aff)
+    big = base ** d_aff
+    # a: the u-th unit mod b^D for u uniform below their number (b - 1) b^(D-1)
+    u = _below(h_a, (base - 1) * (big // base))
+    a = u + _divide(u, base - 1) + 1
+    c = _below(h_c, big)
+    x = index - _divide(index, big) * big
+    y = a * x + c                                  # < b^2D <= 2^32
+    z = y - _divide(y, big) * big
+    if digits == d_aff:
+        # the lower edge of z's cell at level D, plus a uniform tail of floor(2^32 / b^D)
+        # words, all inside the cell (the strata survive exactly)
+        lower = _lookup(_cell_words(base, digits), z)
+        tail = _below(hashing.hash_combine(h_c, z), (1 << WORD_BITS) // big)
+        return lower + tail
+    # Indices of b^D and more: digits beyond D nested, keyed by z and the digits before
+    # them (a pair first differing there agrees on z, so gets Owen's law from the chain).
+    scrambled, _ = _digits(z, base, d_aff)
+    h = hashing.hash_combine(h_a, z)
+    for d in _digits(_divide(index, big), base, digits - d_aff)[0]:
+        scrambled.append(_affine_digit(d, h, base, unit=False))
+        h = hashing.hash_combine(h, d)
+    return _horner(_digit_terms(scrambled, base), _tail(h, base ** digits))
 
 
 def _tail(h, cell: int):
