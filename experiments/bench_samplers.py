@@ -9,7 +9,7 @@ machine load falls on all alike. Reported: the median wall time, its ratio to
 afresh during the timed renders (0 means a seed change reuses the kernel).
 
     python experiments/bench_samplers.py [--repeats 5] [--spp 64,256] [--variant llvm_ad_rgb]
-        [--out results/bench_samplers]
+        [--samplers independent,sobol,halton-none,...] [--out results/bench_samplers]
 
 Writes bench_samplers.json and .md (the table) to --out; prints the table.
 """
@@ -63,6 +63,10 @@ def zoneplate(sampler: dict, spp: int):
                       width=512, height=512)
 
 
+def config_label(config: dict) -> str:
+    return config["type"] + ("-none" if config.get("scramble") == "none" else "")
+
+
 SCENES = {"cornell_box": ("rgb", cornell), "zoneplate": ("mono", zoneplate)}
 
 
@@ -73,6 +77,8 @@ def main(argv=None):
     ap.add_argument("--variant", default=None, help="backend, e.g. llvm_ad_rgb (colour is "
                     "chosen per scene)")
     ap.add_argument("--scenes", default="cornell_box,zoneplate")
+    ap.add_argument("--samplers", default=None, help="comma-separated subset of the labels "
+                    "(e.g. independent,halton,halton-none); independent is always included")
     ap.add_argument("--out", default="results/bench_samplers")
     args = ap.parse_args(argv)
 
@@ -81,13 +87,20 @@ def main(argv=None):
     spps = [int(s) for s in args.spp.split(",")]
     configs = [{"type": t} for t in BUILTIN] + [{"type": t} for t in LOWDISC] + \
         [{"type": t, "scramble": "none"} for t in LOWDISC]
+    if args.samplers:
+        known = {config_label(c): c for c in configs}
+        wanted = ["independent"] + [s for s in args.samplers.split(",") if s != "independent"]
+        unknown = [s for s in wanted if s not in known]
+        if unknown:
+            ap.error(f"--samplers: unknown {', '.join(unknown)}; choose from "
+                     f"{', '.join(known)}")
+        configs = [known[s] for s in wanted]
     rows = []
     for scene_name in args.scenes.split(","):
         colour, make = SCENES[scene_name]
         variant = variants.set_variant(variants.in_colour(args.variant, colour))
         for spp in spps:
-            labels = [c["type"] + ("-none" if c.get("scramble") == "none" else "")
-                      for c in configs]
+            labels = [config_label(c) for c in configs]
             scenes = [make(c, spp) for c in configs]
             timings = interleaved_timings(scenes, args.repeats)
             base = timings[labels.index("independent")][1]

@@ -501,9 +501,10 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     Point i of the stream is (u_{2i}, u_{2i+1}), read from a table (``table_words``;
     inside a kernel a ``dr.gather`` from a device copy). A randomised pixel owns the window
     of 2^bits consecutive points (bits = ceil(log2(capacity))) at an offset drawn from its
-    key, among the first WINDOW_POINTS points; sample j reads window point i = a nested
-    shuffle of j within [0, 2^bits) keyed by (pixel, pair), then each word gets the
-    per-pair randomisation ``scramble``: the padding of ``sobol.pixel_words``. The shuffle
+    key, among the first WINDOW_POINTS points; sample j reads window point i = j in pair 0
+    and a nested shuffle of j within [0, 2^bits) keyed by (pixel, pair) in later pairs,
+    then each word gets the per-pair randomisation ``scramble``: the padding of
+    ``sobol.pixel_words``. The shuffle
     maps the first 2^m samples of a pixel onto an aligned run of 2^m consecutive points,
     so a pixel extended from 2^m to 2^(m+1) samples keeps its points and adds the adjacent
     run.
@@ -522,11 +523,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     bits = index_bits(hashing.check_capacity(n, capacity, MAX_CAPACITY))
     pair_word = hashing.word(pair, like=j)
     if scramble == "none":
-        i = hashing.shuffle_low_bits(j, hashing.hash_words(pair_word, 0x6F5E), bits)
-        if isinstance(pair, (int, np.integer)):
-            i = j if pair == 0 else i
-        else:
-            i = arrays.select(pair == 0, j, i)
+        i = hashing.padding_index(j, pair, hashing.hash_words(pair_word, 0x6F5E), bits)
         g = (hashing.word(pixel, like=j) << bits) | i
         if not arrays.is_jit(g):
             g = arrays.u32(g).astype(np.uint64) * 2
@@ -540,7 +537,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
                 "allowed; render fewer pixels or samples, or use scramble 'xor' or 'owen'")
         return _gather_point(table_words(length, trinomial, delay), g)
     pk = hashing.hash_combine(key, pair_word)
-    i = hashing.shuffle_low_bits(j, pk ^ 0x11, bits)
+    i = hashing.padding_index(j, pair, pk ^ 0x11, bits)
     # Each pixel reads its own window of the stream, at an offset drawn from its key (the
     # same for all its pairs), in whole blocks of 2^bits points so that a pixel's prefixes
     # stay runs of consecutive points. With one shared window every pixel would get a

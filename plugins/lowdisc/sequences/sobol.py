@@ -232,13 +232,11 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
         # keyed by the pair alone; a word of j's kind (a numpy key would be converted to a
         # fresh one-element device array, a new kernel input, at every render)
         pk = hashing.hash_words(hashing.word(pair, like=j), 0xD1CE)
-        i = hashing.shuffle_low_bits(j, pk, bits)
-        if not (isinstance(pair, int) and pair != 0):
-            i = j if isinstance(pair, int) else arrays.select(pair == 0, j, i)
+        i = hashing.padding_index(j, pair, pk, bits)
         g = (hashing.word(pixel, like=j) << bits) | i
         return base(g) if base is not None else (words(g, 0), words(g, 1))
     pk = hashing.hash_combine(key, pair)
-    i = hashing.shuffle_low_bits(j, pk ^ 0x1, bits)
+    i = hashing.padding_index(j, pair, pk ^ 0x1, bits)
     w0, w1 = base(i) if base is not None else (words(i, 0, bits), words(i, 1, bits))
     return (hashing.scramble_base2(w0, scramble, pk ^ 0x2),
             hashing.scramble_base2(w1, scramble, pk ^ 0x3))
