@@ -47,25 +47,53 @@ def test_solid_angle_sampling_beats_area_sampling_under_a_large_light():
     assert err["solid_angle"] < 0.7 * err["area"], err
 
 
-@pytest.mark.parametrize("scene", ["cornell_triangle", "cornell_box"])
-def test_same_expected_image_as_mitsubas_direct_integrator(scene):
+def assert_same_mean_as_direct(make_scene):
     """Image means under solid-angle sampling, area sampling and Mitsuba's `direct`
-    agree within 4 combined standard errors over seeds."""
+    agree within 4 combined standard errors over seeds. ``make_scene(light_sampling)``."""
     means = {}
-    for name, integrator in (("solid_angle", None), ("area", None), ("direct", "direct")):
-        sc = load(scene, "rgb", sampler="independent", spp=64, width=24, height=24,
-                  light_sampling="area" if name == "direct" else name)
-        if integrator:
-            integ = mi.load_dict({"type": "direct"})
-            vals = [np.mean(np.array(mi.render(sc, integrator=integ, seed=s))) for s in range(6)]
-        else:
-            vals = [np.mean(np.array(mi.render(sc, seed=s))) for s in range(6)]
-        means[name] = np.array(vals)
+    for name in ("solid_angle", "area", "direct"):
+        sc = make_scene("area" if name == "direct" else name)
+        extra = {"integrator": mi.load_dict({"type": "direct"})} if name == "direct" else {}
+        means[name] = np.array([np.mean(np.array(mi.render(sc, seed=s, **extra)))
+                                for s in range(6)])
     base = means["direct"]
     for name in ("solid_angle", "area"):
         m = means[name]
         se = np.sqrt(base.var(ddof=1) / len(base) + m.var(ddof=1) / len(m))
         assert abs(m.mean() - base.mean()) < 4 * se + 1e-5, (name, m.mean(), base.mean(), se)
+
+
+@pytest.mark.parametrize("scene", ["cornell_triangle", "cornell_box"])
+def test_same_expected_image_as_mitsubas_direct_integrator(scene):
+    assert_same_mean_as_direct(lambda strategy: load(
+        scene, "rgb", sampler="independent", spp=64, width=24, height=24,
+        light_sampling=strategy))
+
+
+def test_mixed_triangle_and_rectangle_lights_match_mitsubas_direct():
+    # a kernel traces only the maps of the kinds a scene has; with both, each lane must
+    # take its own primitive's
+    use_variant(jit_variant("rgb"))
+    import lowdisc
+    from lowdisc.mitsuba.scenes import scene_path
+    lowdisc.register()
+    obj = scene_path("cornell_triangle").parent / "meshes" / "cornell_triangle_light.obj"
+
+    def make(strategy):
+        d = mi.cornell_box()
+        d["integrator"] = {"type": "lowdisc_direct", "light_sampling": strategy}
+        d["sensor"]["film"].update(width=24, height=24)
+        d["sensor"]["sampler"] = {"type": "independent", "sample_count": 64}
+        d["triangle-light"] = {
+            "type": "obj", "filename": str(obj),
+            "to_world": mi.ScalarTransform4f().translate([0.35, -0.3, 0.1]).scale(0.6),
+            "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [4, 6, 9]}}}
+        return mi.load_dict(d)
+
+    from lowdisc.mitsuba.integrators import extract_light_primitives
+    kinds = set(extract_light_primitives(make("area"))["kind"].tolist())
+    assert kinds == {0, 1}
+    assert_same_mean_as_direct(make)
 
 
 def test_unsupported_emitter_is_a_clear_error():

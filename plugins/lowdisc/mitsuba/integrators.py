@@ -178,6 +178,8 @@ def make_integrator_class():
                    "rect": mi.UInt32(host["rect_of_id"].astype(np.uint32)),
                    "dist": mi.DiscreteDistribution(mi.Float(host["prob"]))}
             dev["emitter"] = mi.UInt32(host["emitter_id"].astype(np.uint32))
+            # which kinds occur (0 triangle, 1 rectangle): a kernel traces only their maps
+            dev["kinds"] = tuple(sorted({int(k) for k in host["kind"]}))
             for name in ("p0", "e1", "e2", "normal"):
                 a = host[name].astype(np.float32)
                 dev[name] = [mi.Float(a[:, k]) for k in range(3)]
@@ -202,15 +204,18 @@ def make_integrator_class():
             e1 = self._gather_vec(lights["e1"], index)
             e2 = self._gather_vec(lights["e2"], index)
             prob = dr.gather(mi.Float, lights["dist"].pmf, index, active)
-            a, b, c = p0 - x, p0 + e1 - x, p0 + e2 - x
-            om_tri = stri.spherical_triangle_solid_angle(a, b, c)
-            om_rect = srect.spherical_rectangle_solid_angle(p0, e1, e2, x)
+            double = vm.is_double(x.x)
             is_rect = kind == 1
-            omega = dr.select(is_rect, om_rect, om_tri)
-            # the precision rule that sample_triangle / sample_rectangle apply
-            double = vm.is_double(om_tri)
-            trusted = dr.select(is_rect, srect.solid_angle_trusted(om_rect, double),
-                                stri.solid_angle_trusted(om_tri, double))
+            # each kind's solid angle and the precision rule its sampler applies
+            omega = trusted = None
+            if 0 in lights["kinds"]:
+                omega = stri.spherical_triangle_solid_angle(p0 - x, p0 + e1 - x, p0 + e2 - x)
+                trusted = stri.solid_angle_trusted(omega, double)
+            if 1 in lights["kinds"]:
+                om_rect = srect.spherical_rectangle_solid_angle(p0, e1, e2, x)
+                tr_rect = srect.solid_angle_trusted(om_rect, double)
+                omega = om_rect if omega is None else dr.select(is_rect, om_rect, omega)
+                trusted = tr_rect if trusted is None else dr.select(is_rect, tr_rect, trusted)
             n2 = dr.cross(e1, e2)
             area = dr.norm(n2) * dr.select(is_rect, 1.0, 0.5)
             d = hit_point - x
@@ -237,12 +242,18 @@ def make_integrator_class():
             e1 = self._gather_vec(lights["e1"], index)
             e2 = self._gather_vec(lights["e2"], index)
             x = si.p
-            d_t, pdf_t, t_t, _ = stri.sample_triangle(p0, p0 + e1, p0 + e2, x, u)
-            d_r, pdf_r, t_r, _ = srect.sample_rectangle(p0, e1, e2, x, u)
-            is_rect = kind == 1
-            direction = dr.select(is_rect, d_r, d_t)
-            pdf = dr.select(is_rect, pdf_r, pdf_t)
-            dist = dr.select(is_rect, t_r, t_t)
+            # Trace the map of each kind the scene has; a lane of a mixed scene takes its
+            # primitive's result.
+            found = []
+            if 0 in lights["kinds"]:
+                found.append(stri.sample_triangle(p0, p0 + e1, p0 + e2, x, u)[:3])
+            if 1 in lights["kinds"]:
+                found.append(srect.sample_rectangle(p0, e1, e2, x, u)[:3])
+            direction, pdf, dist = found[0]
+            if len(found) == 2:
+                is_rect = kind == 1
+                direction, pdf, dist = (dr.select(is_rect, r, t)
+                                        for t, r in zip(found[0], found[1]))
             prob = dr.gather(mi.Float, lights["dist"].pmf, index, active)
             ok = active & (pdf > 0) & (dist > 0) & dr.all(dr.isfinite(direction))
             point = x + direction * dist
