@@ -191,6 +191,8 @@ def test_clone_continues_identically_and_fork_is_fresh():
     ({"sample_count": 0}, "sample_count"),
     ({"scramble": "bogus"}, "scramble must be one of"),
     ({"seed": -1}, "seed"),
+    ({"sample_count": 4.0}, "sample_count.*integer"),  # Mitsuba refuses it first
+    ({"max_sample_count": 2.5}, "max_sample_count must be an integer"),
 ])
 def test_bad_parameters_raise_at_load(props, match):
     with pytest.raises(Exception, match=match):
@@ -301,3 +303,16 @@ def test_samples_inside_a_symbolic_loop_equal_those_outside(kind, scramble):
     inside = np.stack([np.array(a) for a in acc], -1).reshape(pixels, spp, 3, 2)
     assert np.array_equal(np.array(first.x).reshape(pixels, spp), outside[:, :, 0, 0])
     assert np.array_equal(inside, outside[:, :, 1:, :])
+
+
+@pytest.mark.parametrize("name", ["sobol", "gfsr", "lattice", "hammersley", "halton", "random",
+                                  "jittered"])
+def test_every_family_refuses_non_integer_counts_alike(name):
+    # one rule (hashing.check_int): integers only, never a float or bool converted
+    from lowdisc import sequences
+    for bad in (4.0, True, "4"):
+        with pytest.raises(ValueError, match="n must be an integer"):
+            sequences.points(name, bad, 2)
+        with pytest.raises(ValueError, match="dim must be an integer"):
+            sequences.points(name, 4, bad if bad is not True else 2.0)
+    assert sequences.points(name, np.int64(4), np.int32(2)).shape == (4, 2)

@@ -45,9 +45,9 @@ def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) 
     passes' normalised images, which differs slightly at pixels of uneven weight.
     """
     import mitsuba as mi
-    if int(spp) != spp or spp < 1:
-        raise ValueError(f"spp must be a positive integer, got {spp!r}")
-    if passes < 1 or spp % passes:
+    from .sequences.hashing import check_int
+    spp = check_int(spp, "spp", 1)
+    if not isinstance(passes, int) or passes < 1 or spp % passes:
         raise ValueError(f"passes must be a positive divisor of spp={spp}, got {passes}")
     sampler = _lowdisc_sampler(scene, sensor)
     per = spp // passes

@@ -78,16 +78,12 @@ def _read_properties(name: str, props) -> dict:
     def get(key, default):
         return props.get(key, default) if key in props else default
 
-    count = get("sample_count", 4)
-    if int(count) != count or count < 1:
-        raise ValueError(f"{name} sampler: sample_count must be a positive integer, got {count!r}")
+    count = hashing.check_int(get("sample_count", 4), f"{name} sampler: sample_count", 1)
     scramble = get("scramble", family.DEFAULT_SCRAMBLE)
     if scramble not in family.SCRAMBLES:
         raise ValueError(f"{name} sampler: scramble must be one of "
                          f"{', '.join(map(repr, family.SCRAMBLES))}; got {scramble!r}")
-    seed = get("seed", 0)
-    if int(seed) != seed or seed < 0:
-        raise ValueError(f"{name} sampler: seed must be a non-negative integer, got {seed!r}")
+    seed = hashing.check_int(get("seed", 0), f"{name} sampler: seed", 0)
     params = {}
     for key, parse in _FAMILY_PROPERTIES.get(name, {}).items():
         if key in props:
@@ -104,10 +100,8 @@ def _read_properties(name: str, props) -> dict:
     table_max_mb = get("table_max_mb", 1024.0 if name == "gfsr" else 256.0)
     if not table_max_mb > 0:
         raise ValueError(f"{name} sampler: table_max_mb must be positive, got {table_max_mb!r}")
-    capacity = get("max_sample_count", 0)
-    if int(capacity) != capacity or capacity < 0:
-        raise ValueError(f"{name} sampler: max_sample_count must be a non-negative integer "
-                         f"(0: the sample count), got {capacity!r}")
+    capacity = hashing.check_int(get("max_sample_count", 0), f"{name} sampler: "
+                                 "max_sample_count", 0, what=" (0: the sample count)")
     if capacity and capacity < count:
         raise ValueError(f"{name} sampler: max_sample_count ({capacity}) must be at least "
                          f"sample_count ({count})")
@@ -165,10 +159,8 @@ def make_sampler_class(name: str):
             return need
 
         def set_sample_count(self, spp):
-            if int(spp) != spp or spp < 1:
-                raise ValueError(f"{name} sampler: sample_count must be a positive integer, "
-                                 f"got {spp!r}")
-            count = family.check_count(int(spp), **self.config["params"])
+            spp = hashing.check_int(spp, f"{name} sampler: sample_count", 1)
+            count = family.check_count(spp, **self.config["params"])
             if count != spp:
                 mi.Log(mi.LogLevel.Warn, f"{name} sampler: sample count {spp} is not "
                        f"supported, rounding to {count}")
@@ -184,18 +176,14 @@ def make_sampler_class(name: str):
             continues the same randomised sequence; a point set becomes a set of ``count``
             points read in table order (the paper's proposal for adaptive sampling).
             """
-            if int(count) != count or count < 0:
-                raise ValueError(f"{name} sampler: max_sample_count must be a non-negative "
-                                 f"integer, got {count!r}")
+            count = hashing.check_int(count, f"{name} sampler: max_sample_count", 0)
             if count:
                 family.check_count(int(count), **self.config["params"])
             self.config["capacity"] = int(count)
 
         def set_sample_offset(self, offset: int) -> None:
             """Start every pixel at sample index ``offset`` (passes, progressive rendering)."""
-            if int(offset) != offset or offset < 0:
-                raise ValueError(f"{name} sampler: sample_offset must be a non-negative "
-                                 f"integer, got {offset!r}")
+            offset = hashing.check_int(offset, f"{name} sampler: sample_offset", 0)
             if offset and not family.EXTENSIBLE and not self.config["capacity"]:
                 raise ValueError(f"{name} sampler: a {name} point set is fixed by its sample "
                                  "count and cannot be extended by sample_offset unless "

@@ -74,8 +74,6 @@ def points(name: str, n: int, dim: int = 2, scramble: str = "none", seed: int = 
     ``seed`` keys the randomisation. Extra ``options`` go to the family (e.g.
     ``generator=`` for ``lattice``, ``trinomial=`` for ``gfsr``).
     """
-    if int(n) != n or n < 0:
-        raise ValueError(f"n must be a non-negative integer, got {n!r}")
-    if int(dim) != dim or dim < 1:
-        raise ValueError(f"dim must be a positive integer, got {dim!r}")
-    return family(name).points(int(n), int(dim), scramble, seed, **options)
+    from .hashing import check_int
+    n, dim = check_int(n, "n", 0), check_int(dim, "dim", 1)
+    return family(name).points(n, dim, scramble, seed, **options)

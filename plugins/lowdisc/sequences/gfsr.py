@@ -276,9 +276,7 @@ def _params(trinomial, delay) -> tuple[int, int, int]:
         raise ValueError(f"trinomial ({p}, {q}): x^{p} + x^{q} + 1 is not primitive over GF(2); "
                          f"choose a primitive one, e.g. one of {KNOWN_PRIMITIVE}")
     d = default_delay(p) if delay is None else delay
-    if isinstance(d, bool) or int(d) != d or d < 1:
-        raise ValueError(f"delay must be a positive integer (default 100 p + 1), got {delay!r}")
-    d = int(d)
+    d = hashing.check_int(d, "delay", 1, what=" (default 100 p + 1)")
     period = (1 << p) - 1
     clash = next((k for k in range(1, BITS) if d * k % period == 0), None)
     if clash is not None:
@@ -363,11 +361,7 @@ def _jump_block(start: int, p: int, q: int, d: int) -> np.ndarray:
 def words(n: int, start: int = 0, *, trinomial=DEFAULT_TRINOMIAL, delay=None) -> np.ndarray:
     """Words u_start .. u_{start+n-1} (numpy uint32); any start >= 0 (a jump, then XORs)."""
     p, q, d = _params(trinomial, delay)
-    if int(n) != n or n < 0:
-        raise ValueError(f"n must be a non-negative integer, got {n!r}")
-    if int(start) != start or start < 0:
-        raise ValueError(f"start must be a non-negative integer, got {start!r}")
-    n, start = int(n), int(start)
+    n, start = hashing.check_int(n, "n", 0), hashing.check_int(start, "start", 0)
     buf = np.empty(max(n, p), dtype=np.uint32)
     buf[:p] = _initial_words(p, q, d) if start == 0 else _jump_block(start, p, q, d)
     _recur(buf, p, p, q)
@@ -380,9 +374,7 @@ def word_at(i, *, trinomial=DEFAULT_TRINOMIAL, delay=None):
     u0 = _initial_ints(p, q, d)
 
     def one(k) -> int:
-        if int(k) != k or k < 0:
-            raise ValueError(f"i must be a non-negative integer, got {k!r}")
-        poly, w, t = _power_of_x(int(k), p, q), 0, 0
+        poly, w, t = _power_of_x(hashing.check_int(k, "i", 0), p, q), 0, 0
         while poly:
             if poly & 1:
                 w ^= u0[t]
@@ -418,13 +410,8 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
     """
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
-    if int(dim) != dim or dim < 1:
-        raise ValueError(f"dim must be a positive integer, got {dim!r}")
-    if int(n) != n or n < 0:
-        raise ValueError(f"n must be a non-negative integer, got {n!r}")
-    if int(start) != start or start < 0:
-        raise ValueError(f"start must be a non-negative integer, got {start!r}")
-    dim = int(dim)
+    dim = hashing.check_int(dim, "dim", 1)
+    n, start = hashing.check_int(n, "n", 0), hashing.check_int(start, "start", 0)
     w = words(int(n) * dim, int(start) * dim, trinomial=trinomial, delay=delay).reshape(-1, dim)
     if scramble != "none":
         for c in range(dim):
@@ -458,9 +445,7 @@ def release_tables() -> None:
 def table_words(count: int, trinomial=DEFAULT_TRINOMIAL, delay=None) -> np.ndarray:
     """The first ``count`` words u_0 .. u_{count-1} (read-only numpy uint32, cached)."""
     p, q, d = _params(trinomial, delay)
-    if int(count) != count or count < 0:
-        raise ValueError(f"count must be a non-negative integer, got {count!r}")
-    key = (p, q, d, int(count))
+    key = (p, q, d, hashing.check_int(count, "count", 0))
     table = _TABLES.get(key)
     if table is None:
         table = words(int(count), trinomial=(p, q), delay=d)

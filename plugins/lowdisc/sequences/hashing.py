@@ -105,6 +105,16 @@ def _is_int(x) -> bool:
     return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
 
 
+def check_int(value, name: str, lo: int, hi: int | None = None, what: str = "") -> int:
+    """``value`` as an int, or ValueError naming ``name`` and the range lo..hi (hi None: no
+    upper bound). One rule for every integer parameter of the package: Python or numpy
+    integers only (4.0, True and "4" are refused, not converted)."""
+    if not _is_int(value) or value < lo or (hi is not None and value > hi):
+        span = f"in {lo}..{hi}" if hi is not None else f">= {lo}"
+        raise ValueError(f"{name} must be an integer {span}{what}, got {value!r}")
+    return int(value)
+
+
 def check_count(n, name: str = "sample_count", limit: int = MAX_COUNT) -> int:
     """``n`` as an int, or ValueError unless it is an integer in 1..limit."""
     if not _is_int(n) or not 1 <= n <= limit:
@@ -199,8 +209,7 @@ def permute_index(j, n: int, key):
     lane. Indices must be below n (numpy checks; in a kernel it is the caller's contract,
     as every point set has j < n).
     """
-    if int(n) != n or n < 1:
-        raise ValueError(f"n must be a positive integer, got {n!r}")
+    check_int(n, "n", 1)
     if not arrays.is_jit(j) and np.any(arrays.u32(j) >= n):
         # outside [0, n) cycle walking may never return below n
         raise ValueError(f"j must be in 0..{n - 1} (indices of the {n}-point set)")

@@ -44,9 +44,7 @@ _ORDER_TAG = 0x0D3E
 def grid_shape(n: int, warn: bool = True) -> tuple[int, int]:
     """(rows, cols) of the jittering grid for N points: rows <= cols, rows * cols = N,
     rows the largest divisor of N not above sqrt(N)."""
-    if isinstance(n, bool) or int(n) != n or not 1 <= n <= MAX_POINTS:
-        raise ValueError(f"n must be an integer in 1..{MAX_POINTS} (2^30), got {n!r}")
-    n = int(n)
+    n = hashing.check_int(n, "n", 1, MAX_POINTS, " (at most 2^30)")
     rows = next(r for r in range(math.isqrt(n), 0, -1) if n % r == 0)
     cols = n // rows
     if warn and cols > ASPECT_WARNING * rows:
@@ -74,8 +72,7 @@ def _jitter(seed: int, index: np.ndarray, coordinate: int):
 
 def words(n: int, dim: int = 2, seed: int = 0) -> np.ndarray:
     """The N jittered points as words, numpy uint32, shape (N, dim) (see module doc)."""
-    if isinstance(dim, bool) or int(dim) != dim or dim < 1:
-        raise ValueError(f"dim must be a positive integer, got {dim!r}")
+    dim = hashing.check_int(dim, "dim", 1)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise ValueError(f"seed must be an integer (used modulo 2^32), got {seed!r}")
     dim = int(dim)

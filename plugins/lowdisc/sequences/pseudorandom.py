@@ -45,10 +45,8 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0) -> np.nd
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be 'none' for the random sequence (its values are "
                          f"already random; change seed instead), got {scramble!r}")
-    if isinstance(n, bool) or int(n) != n or not 0 <= n <= MAX_POINTS:
-        raise ValueError(f"n must be an integer in 0..2^32, got {n!r}")
-    if isinstance(dim, bool) or int(dim) != dim or dim < 1:
-        raise ValueError(f"dim must be a positive integer, got {dim!r}")
+    n = hashing.check_int(n, "n", 0, MAX_POINTS, " (at most 2^32)")
+    dim = hashing.check_int(dim, "dim", 1)
     seed = _check_seed(seed)
     index = np.arange(int(n), dtype=np.uint64).astype(np.uint32)
     per_index = hashing.hash_words(seed, index)  # shared by every dimension
