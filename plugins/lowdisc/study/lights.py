@@ -59,7 +59,11 @@ def reference(scene: str, size: int, out_dir: Path,
     kind = LIGHT_SCENES[scene][1]
     if kind == "exact":
         return _exact_reference(scene, size), "exact (Lambert's formula)"
-    path = Path(out_dir) / "references" / f"{scene}-{size}-hidden-independent{spp}.exr"
+    import mitsuba as mi
+    # keyed by the variant too: a reference rendered in another variant (double, spectral)
+    # is another image
+    path = (Path(out_dir) / "references" /
+            f"{scene}-{size}-{mi.variant()}-hidden-independent{spp}.exr")
     if not path.is_file():
         from .rendering import timed_render
         loaded = load_light_scene(scene, spec("independent"), spp, size, "area")

@@ -37,7 +37,9 @@ def load_pattern_scene(pattern: str, spec: SamplerSpec, spp: int, size: int):
 
 def paper_reference(pattern: str, size: int, out_dir: Path) -> np.ndarray:
     """The paper's reference: jittered sampling at 256 spp (cached as EXR in out_dir)."""
-    path = Path(out_dir) / "references" / f"{pattern}-{size}-stratified{PAPER_REFERENCE_SPP}.exr"
+    import mitsuba as mi
+    path = (Path(out_dir) / "references" /
+            f"{pattern}-{size}-{mi.variant()}-stratified{PAPER_REFERENCE_SPP}.exr")
     if path.is_file():
         return images.read_exr(path).astype(np.float64)
     from .specs import spec
