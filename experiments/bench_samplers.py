@@ -8,7 +8,7 @@ machine load falls on all alike. Reported: the median wall time, its ratio to
 ``independent`` at the same spp, the warm-up time, and how many kernels were compiled
 afresh during the timed renders (0 means a seed change reuses the kernel).
 
-    python experiments/bench_samplers.py [--repeats 5] [--spp 64,256] [--variant llvm_ad_rgb]
+    python experiments/bench_samplers.py [--repeats 7] [--spp 64,256] [--variant llvm_ad_rgb]
         [--samplers independent,sobol,halton-none,...] [--out results/bench_samplers]
 
 Writes bench_samplers.json and .md (the table) to --out; prints the table.
@@ -33,15 +33,22 @@ def render_once(scene, seed):
 
 
 def interleaved_timings(scenes, repeats):
-    """Warm every scene up, then time them round-robin: load on a shared machine then
-    falls on every configuration alike. Returns per scene (warm-up, median, fresh kernels)."""
+    """Warm every scene up, then time them round-robin, each round in a new (seeded)
+    random order: load on a shared machine then falls on every configuration alike, and
+    no configuration always follows the same one. Returns per scene (warm-up, median,
+    fresh kernels)."""
+    import random
     import drjit as dr
     warm = [render_once(sc, 1000) for sc in scenes]
     times = [[] for _ in scenes]
     fresh = [0 for _ in scenes]
+    order = list(range(len(scenes)))
+    shuffle = random.Random(1997).shuffle
     with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
         for r in range(repeats):
-            for k, sc in enumerate(scenes):
+            shuffle(order)
+            for k in order:
+                sc = scenes[k]
                 dr.kernel_history()  # clear
                 times[k].append(render_once(sc, r))
                 history = dr.kernel_history([dr.KernelType.JIT])
@@ -72,7 +79,7 @@ SCENES = {"cornell_box": ("rgb", cornell), "zoneplate": ("mono", zoneplate)}
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--spp", default="64,256")
     ap.add_argument("--variant", default=None, help="backend, e.g. llvm_ad_rgb (colour is "
                     "chosen per scene)")
