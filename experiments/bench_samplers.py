@@ -4,9 +4,12 @@ Scenes: Mitsuba's Cornell box (``mi.cornell_box()``, 256x256, path tracer) and t
 plate (512x512, one bounce, mono). For each scene, spp and sampler: one warm-up render
 (traces the Python plugin and compiles the kernel, or loads it from Dr.Jit's cache), then
 ``--repeats`` timed renders with different seeds, round-robin over the samplers so that
-machine load falls on all alike. Reported: the median wall time, its ratio to
-``independent`` at the same spp, the warm-up time, and how many kernels were compiled
-afresh during the timed renders (0 means a seed change reuses the kernel).
+machine load falls on all alike. Reported: the median wall time; its ratio to
+``independent`` at the same spp, as the median over rounds of the ratio of the two times
+in the same round (paired, so that a slow phase of a shared machine, which lasts longer
+than a round, cancels; the ratio of the medians is in the JSON too); the warm-up time;
+and how many kernels were compiled afresh during the timed renders (0 means a seed change
+reuses the kernel).
 
     python experiments/bench_samplers.py [--repeats 7] [--spp 64,256] [--variant llvm_ad_rgb]
         [--samplers independent,sobol,halton-none,...] [--out results/bench_samplers]
@@ -35,8 +38,8 @@ def render_once(scene, seed):
 def interleaved_timings(scenes, repeats):
     """Warm every scene up, then time them round-robin, each round in a new (seeded)
     random order: load on a shared machine then falls on every configuration alike, and
-    no configuration always follows the same one. Returns per scene (warm-up, median,
-    fresh kernels)."""
+    no configuration always follows the same one. Returns per scene (warm-up, timed
+    renders in round order, fresh kernels)."""
     import random
     import drjit as dr
     warm = [render_once(sc, 1000) for sc in scenes]
@@ -53,7 +56,7 @@ def interleaved_timings(scenes, repeats):
                 times[k].append(render_once(sc, r))
                 history = dr.kernel_history([dr.KernelType.JIT])
                 fresh[k] += sum(1 for h in history if not h["cache_hit"])
-    return [(w, statistics.median(t), f) for w, t, f in zip(warm, times, fresh)]
+    return list(zip(warm, times, fresh))
 
 
 def cornell(sampler: dict, spp: int):
@@ -111,16 +114,19 @@ def main(argv=None):
             scenes = [make(c, spp) for c in configs]
             timings = interleaved_timings(scenes, args.repeats)
             base = timings[labels.index("independent")][1]
-            for label, scene, (warm, median, fresh) in zip(labels, scenes, timings):
+            for label, scene, (warm, times, fresh) in zip(labels, scenes, timings):
+                median = statistics.median(times)
+                ratio = statistics.median(t / b for t, b in zip(times, base))
                 rendered = scene.sensors()[0].sampler().sample_count()
                 rows.append({"scene": scene_name, "variant": variant, "spp": spp,
                              "spp_rendered": rendered, "sampler": label,
                              "median_s": median, "warmup_s": warm,
-                             "ratio_to_independent": median / base,
+                             "ratio_to_independent": ratio,
+                             "ratio_of_medians": median / statistics.median(base),
                              "fresh_kernels_in_timed_renders": fresh,
                              "repeats": args.repeats})
                 print(f"{scene_name:<12} {spp:>4} {label:<16} {rendered:>4} spp  "
-                      f"{median:7.3f} s  x{median / base:.3f}  warm-up {warm:6.2f} s  "
+                      f"{median:7.3f} s  x{ratio:.3f}  warm-up {warm:6.2f} s  "
                       f"fresh kernels {fresh}", flush=True)
             del scenes
     machine = f"{platform.node()} ({platform.processor() or platform.machine()}, " \
@@ -129,7 +135,9 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_samplers.json").write_text(json.dumps({"machine": machine, "rows": rows},
                                                         indent=1))
-    lines = [f"Machine: {machine}; median of {args.repeats} renders after a warm-up.", "",
+    lines = [f"Machine: {machine}; median of {args.repeats} renders after a warm-up; x "
+             "independent: median over rounds of the time over independent's in that round.",
+             "",
              "| scene | variant | spp | sampler | rendered spp | median s | x independent "
              "| warm-up s | fresh kernels |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
