@@ -23,9 +23,9 @@ from _bench import median_time
 
 NUMPY_CASES = [("sobol", "none"), ("sobol", "owen"), ("gfsr", "none"), ("gfsr", "xor"),
                ("lattice", "none"), ("hammersley", "none"), ("halton", "none"),
-               ("halton", "owen"), ("random", "none"), ("jittered", "none")]
+               ("halton", "owen"), ("halton", "affine"), ("random", "none"), ("jittered", "none")]
 JIT_CASES = [("sobol", "none"), ("sobol", "owen"), ("gfsr", "xor"), ("lattice", "shift"),
-             ("hammersley", "owen"), ("halton", "owen")]
+             ("hammersley", "owen"), ("halton", "owen"), ("halton", "affine")]
 SPP = 256
 
 
