@@ -55,6 +55,7 @@ reduction per digit, where a stored random permutation would cost a table of b e
 key. Base 2 uses the package's own base-2 scramblers (``hashing.digital_shift``, which is
 the digit permutation and the shift at once since {0, 1} has one non-trivial permutation,
 and ``hashing.nested_uniform_scramble`` for Owen); its 32 digits are the whole word.
+``"affine"`` in base 2 is a n + c modulo 2^32 (a odd), reversed: all 32 digits at once.
 
 A randomised point has infinitely many digits: those beyond the index's digits are
 scrambled zeros, uniform and (for Owen) independent given the prefix. We compute
@@ -63,8 +64,11 @@ of the seed for ``shift``/``permute``, of the seed and the whole digit prefix fo
 ``owen``), which gives such a point its distribution at word resolution. When b^D < 2^32, T
 is uniform on [0, b^-D - 2^-32] rather than [0, b^-D): the rounded word then stays in the
 point's interval of every level k <= D (the strata survive randomisation exactly), at a
-cost of at most 2^-32 in any probability. The words depend on ``digits``: keep it fixed
-where points must be reproducible.
+cost of at most 2^-32 in any probability. For ``affine`` with b^D <= 2^16 the word is the
+lower edge of the cell of the scrambled index (one read of a table of b^D words) plus a
+hash of (seed, scrambled index) reduced to floor(2^32 / b^D) words: inside the cell
+again, with any probability off by at most b^D / 2^32 relative. The words depend on
+``digits``: keep it fixed where points must be reproducible.
 
 Range reduction of a hash h to [0, m) is mulhi(h, m): its bias is below m / 2^32 (< 2e-6
 for the bases of ``PRIMES``), far below what any sample count here can resolve.
@@ -333,7 +337,7 @@ def scrambled_radical_inverse_words(index, base: int, scramble: str = "none", se
 
     ``index``: numpy integers in 0..2^32-1 or a Dr.Jit UInt32 array; ``seed``: an int, or a
     word array of the same kind broadcast against ``index``; ``scramble``: one of
-    ``SCRAMBLES`` (``"permute"`` and ``"owen"`` need a prime base). ``digits`` is the number
+    ``SCRAMBLES`` (``"permute"``, ``"owen"`` and ``"affine"`` need a prime base). ``digits`` is the number
     of base-b digit positions computed (the loop is unrolled that often): higher digits of
     the index are dropped, so the result is that of index mod b^digits. Default: all
     digits of a 32-bit index; unscrambled numpy input uses as many as its largest value
