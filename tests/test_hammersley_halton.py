@@ -249,28 +249,34 @@ def test_scrambled_strata_survive_at_float_resolution(scramble, base):
             assert one_per_cell(w[: base ** level], base ** level)
 
 
-def pair_digit_counts(scramble, base, x, x2, k, digits, width=2, seeds=6000):
-    """Counts of the joint digits k..k+width-1 of the points of indices x and x2 (which
-    first differ in digit k) over ``seeds`` seeds; asserts that digits 0..k-1 agree."""
+def pair_digit_counts(scramble, base, x, x2, k, digits, levels, seeds=6000):
+    """Counts of the joint digits at positions ``levels`` (all >= k) of the points of
+    indices x and x2, which first differ in digit k, over ``seeds`` seeds; asserts that
+    digits 0..k-1 agree."""
     s = np.arange(seeds, dtype=np.uint32)
     w = [ri.scrambled_radical_inverse_words(np.full(seeds, i, np.uint32), base, scramble, s,
                                             digits=digits) for i in (x, x2)]
     for level in range(k):
         assert np.array_equal(level_digit(w[0], base, level), level_digit(w[1], base, level))
     code = np.zeros(seeds, dtype=np.int64)
-    for level in range(k, k + width):
+    for level in levels:
         for v in w:
             code = code * base + level_digit(v, base, level).astype(np.int64)
-    return np.bincount(code, minlength=base ** (2 * width))
+    return np.bincount(code, minlength=base ** (2 * len(levels)))
 
 
-def owen_pair_statistic(counts, base, width=2):
-    """Chi-square of the counts against Owen's pairwise law for digits k.. of two points
-    whose indices first differ in digit k: digit k a uniform pair of distinct digits, the
-    later digits independent uniform pairs. Cells the law forbids must be empty."""
-    allowed = np.ones((base,) * (2 * width), dtype=bool)
-    for d in range(base):
-        allowed[d, d] = False  # digit k: (first point, second point) never equal
+def owen_pair_statistic(counts, base, levels, k):
+    """Chi-square of the counts against Owen's pairwise law at digit positions ``levels``
+    of two points whose indices first differ in digit k: digit k a uniform pair of
+    distinct digits, every later digit an independent uniform pair. Cells the law forbids
+    must be empty."""
+    allowed = np.ones((base,) * (2 * len(levels)), dtype=bool)
+    if k in levels:
+        at = 2 * levels.index(k)
+        for d in range(base):
+            index = [slice(None)] * (2 * len(levels))
+            index[at] = index[at + 1] = d
+            allowed[tuple(index)] = False  # digit k: the two points never agree
     allowed = allowed.ravel()
     assert counts[~allowed].sum() == 0
     return stats.chisquare(counts[allowed]).statistic, allowed.sum() - 1
@@ -284,22 +290,25 @@ AFFINE_PAIRS = [  # (base, digits, index, index, first differing digit)
     (2, 32, 6, 6 + 8, 3),               # base 2 over the whole word
     (3, 13, 100, 100 + 3 ** 10, 10),    # beyond the affine digits: the nested chain
     (3, 13, 100, 100 + 3 ** 11, 11),
-    (3, 13, 100, 100 + 2 * 3 ** 4, 4),  # first difference inside the affine part, digits
-]                                       # beyond it must still be independent uniform
+    (3, 13, 100, 100 + 2 * 3 ** 4, 4),  # first difference inside the affine part: the
+]                                       # chain's digits must be independent uniform too
 
 
 @pytest.mark.parametrize("base,digits,x,x2,k", AFFINE_PAIRS)
 def test_affine_scramble_has_owens_pairwise_law(base, digits, x, x2, k):
-    # what makes its variance Owen's (radical_inverse's proof); a random digit
-    # permutation ("permute", not nested) fails the same check: it maps equal later digits
-    # of the two points to equal digits
-    width = 2 if k + 2 <= digits else 1
-    counts = pair_digit_counts("affine", base, x, x2, k, digits, width)
-    stat, dof = owen_pair_statistic(counts, base, width)
-    assert stat < stats.chi2.isf(P_FAIL, dof), (stat, dof)
-    if base > 2 and width == 2:
-        counts = pair_digit_counts("permute", base, x, x2, k, digits, width)
-        stat, dof = owen_pair_statistic(counts, base, width)
+    # What makes its variance Owen's (radical_inverse's proof), checked on every digit from
+    # k on, two positions at a time (so the top digits of the multiplier and the chain
+    # beyond the affine digits are covered). A random digit permutation ("permute", not
+    # nested) fails the same check: it maps equal later digits of the two points to equal
+    # digits.
+    windows = [list(range(lo, min(lo + 2, digits))) for lo in range(k, digits, 2)]
+    for levels in windows:
+        counts = pair_digit_counts("affine", base, x, x2, k, digits, levels)
+        stat, dof = owen_pair_statistic(counts, base, levels, k)
+        assert stat < stats.chi2.isf(P_FAIL, dof), (levels, stat, dof)
+    if base > 2 and len(windows[0]) == 2:
+        counts = pair_digit_counts("permute", base, x, x2, k, digits, windows[0])
+        stat, dof = owen_pair_statistic(counts, base, windows[0], k)
         assert stat > stats.chi2.isf(P_FAIL, dof)
 
 
@@ -307,7 +316,7 @@ def test_affine_and_owen_halton_variances_agree():
     # Same pairwise law, so the same variance: the estimator variance of a smooth
     # integrand over 72 pixel samples agrees between "affine" and "owen" (two-sided F test
     # at P_FAIL), while both beat plain Monte Carlo by far.
-    n, pixels = 72, 4000
+    n, pixels = 72, 20000
     j = np.tile(np.arange(n, dtype=np.uint32), pixels)
     key = np.repeat(np.arange(pixels, dtype=np.uint32) * np.uint32(2654435761), n)
 
@@ -608,6 +617,23 @@ def test_halton_pixel_none_reads_consecutive_blocks_of_one_sequence():
     a = halton.pixel_words(j, 0, 16, "owen", keys(3, 16), pixel=0)
     b = halton.pixel_words(j, 0, 16, "owen", keys(3, 16), pixel=np.full(16, 9, np.uint32))
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def test_halton_pixel_none_digit_bound_keeps_the_words():
+    # with the pixel count given the kernel computes fewer base-3 digits; the words of the
+    # last pixels (largest global indices) must not change, numpy and Dr.Jit alike
+    import drjit as dr
+    UInt32 = jit_types().UInt32
+    j = np.arange(256, dtype=np.uint32)
+    for pixels, n in ((65536, 256), (300, 48), (2 ** 25, 256)):  # the last wraps 2^32
+        for pixel in (pixels - 1, pixels // 2):
+            for pair in (0, 1, 1000):
+                full = halton.pixel_words(j[:n], pair, n, "none", keys(0, n), pixel=pixel)
+                for jj, pp in ((j[:n], pixel), (UInt32(j[:n]), UInt32(np.full(n, pixel)))):
+                    got = halton.pixel_words(jj, pair, n, "none", keys(0, n), pixel=pp,
+                                             pixels=pixels)
+                    assert all(np.array_equal(np.array(a), b) for a, b in zip(got, full))
+    dr.eval()
 
 
 @pytest.mark.parametrize("scramble", halton.SCRAMBLES)

@@ -14,7 +14,10 @@ default), the index mapped by a n + c mod b^D in each base before its radical in
 which has exactly the pairwise law of Owen's scrambling, hence the same variance for any
 integrand, at the cost of a multiply-add instead of a hash per digit. All map the
 intervals of every base-b level onto intervals of that level, so the stratification above
-survives them; see ``radical_inverse`` for the digit maps, the proof, and the random tail.
+survives them, exactly in the words when b^D < 2^32 (the per-pixel form's digit counts);
+``points`` carries every digit of a 32-bit index (21 in base 3, b^D > 2^32), where rounding
+the random tail can move a point across a cell edge by one word, about once in 10^4 points
+per level. See ``radical_inverse`` for the digit maps, the proof, and the random tail.
 """
 
 from __future__ import annotations
@@ -75,8 +78,9 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
 
 # --- the per-pixel form used by the Mitsuba sampler (contract in sequences/__init__.py) ---
 
-# "affine" has the variance of "owen" (same pairwise law, radical_inverse's proof; measured
-# in tests/test_hammersley_halton.py) at a third of its kernel cost
+# "affine" has the variance of "owen" (the same pairwise law: radical_inverse's proof;
+# tests/test_hammersley_halton.py checks the law digit by digit and the variance within an
+# F test) at a third of its kernel cost
 DEFAULT_SCRAMBLE = "affine"
 EXTENSIBLE = True
 
@@ -112,7 +116,7 @@ def base_table_length(n: int, scramble: str, capacity: int | None = None, pixels
 
 
 def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
-                pixel=0, base=None, **params):
+                pixel=0, pixels: int = 1, base=None, **params):
     """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
 
     Every pair is the 2D Halton sequence in bases (2, 3), the best-stratified pair of the
@@ -149,8 +153,9 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     (pixel + 1) * capacity), so with capacity = n each pixel takes the next n points, as
     the paper's pixels did. Pair 0 reads its block in natural order, later pairs at the
     block's start plus fixed shuffles of j keyed by the pair alone (these may reach past
-    the block by less than 2^bits). Indices wrap modulo 2^32. Randomised pixels ignore
-    ``pixel``: their keys already tell them apart.
+    the block by less than 2^bits). Indices wrap modulo 2^32. ``pixels`` > 1 promises
+    pixel < pixels, which bounds the digits the kernel computes (not the words). Randomised
+    pixels ignore ``pixel``: their keys already tell them apart.
     """
     _check_scramble(scramble)
     n = check_count(n)
@@ -165,9 +170,14 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     i = hashing.padding_index(j, pair, pk ^ 0x1, bits)
     if scramble == "none":
         if not (_is_int(pixel) and pixel == 0):
-            # a global index can be any word: every digit of a 32-bit index
             i = i + hashing.word(pixel, like=j) * (cap & arrays.U32_MASK)
-            digits2, digits3 = radical_inverse.WORD_BITS, radical_inverse.digit_count(3)
+            # The global index is below pixels * cap + 2^bits when the caller says how
+            # many pixels there are (the samplers do); else it can be any word. Digits
+            # beyond the index's are zeros, so the words are the same either way: fewer
+            # digits only cost less (a 256x256 image at 256 spp needs 16, not 21).
+            top = pixels * cap + (1 << bits) - 1 if pixels > 1 else radical_inverse.MAX_INDEX
+            digits2 = radical_inverse.WORD_BITS
+            digits3 = radical_inverse.digit_count(3, min(top, radical_inverse.MAX_INDEX))
         if base is not None:
             return base(i)
         return (radical_inverse.radical_inverse_words(i, 2, digits=digits2),
