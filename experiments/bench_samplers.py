@@ -74,7 +74,12 @@ def zoneplate(sampler: dict, spp: int):
 
 
 def config_label(config: dict) -> str:
-    return config["type"] + ("-none" if config.get("scramble") == "none" else "")
+    return config["type"] + (f"-{config['scramble']}" if "scramble" in config else "")
+
+
+# Selectable with --samplers only: Halton with exact per-digit Owen scrambling, its default
+# before "affine".
+EXTRA = ({"type": "halton", "scramble": "owen"},)
 
 
 SCENES = {"cornell_box": ("rgb", cornell), "zoneplate": ("mono", zoneplate)}
@@ -88,7 +93,8 @@ def main(argv=None):
                     "chosen per scene)")
     ap.add_argument("--scenes", default="cornell_box,zoneplate")
     ap.add_argument("--samplers", default=None, help="comma-separated subset of the labels "
-                    "(e.g. independent,halton,halton-none); independent is always included")
+                    "(e.g. independent,halton,halton-none; also halton-owen, not run by "
+                    "default); independent is always included")
     ap.add_argument("--out", default="results/bench_samplers")
     args = ap.parse_args(argv)
 
@@ -98,7 +104,7 @@ def main(argv=None):
     configs = [{"type": t} for t in BUILTIN] + [{"type": t} for t in LOWDISC] + \
         [{"type": t, "scramble": "none"} for t in LOWDISC]
     if args.samplers:
-        known = {config_label(c): c for c in configs}
+        known = {config_label(c): c for c in configs + list(EXTRA)}
         wanted = ["independent"] + [s for s in args.samplers.split(",") if s != "independent"]
         unknown = [s for s in wanted if s not in known]
         if unknown:
