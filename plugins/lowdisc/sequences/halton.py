@@ -187,9 +187,9 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     if scramble == "affine":
         # base 2 over all 32 digits (a n + c wraps modulo 2^32: no tail to draw); the
         # bases draw from disjoint hash streams of the one key
-        return (radical_inverse.scrambled_radical_inverse_words(i, 2, scramble, pk,
-                                                                radical_inverse.WORD_BITS),
-                radical_inverse.scrambled_radical_inverse_words(i, 3, scramble, pk, digits3))
+        # (i < 2^bits <= 3^digits3: no reduction needed)
+        return (radical_inverse.affine_words(i, 2, pk, radical_inverse.WORD_BITS),
+                radical_inverse.affine_words(i, 3, pk, digits3, reduced=True))
     return (radical_inverse.scrambled_radical_inverse_words(i, 2, scramble, pk ^ 0x2, digits2),
             radical_inverse.scrambled_radical_inverse_words(i, 3, scramble, pk ^ 0x3, digits3))
 

@@ -177,6 +177,8 @@ def _divide_magic(x, d: int):
 
 
 def _divide(x, d: int):
+    if d & (d - 1) == 0:
+        return x >> (d.bit_length() - 1)
     if arrays.is_jit(x):
         return _divide_magic(x, d)
     return x // np.uint32(d)  # numpy divides by a scalar with libdivide: fast and exact
@@ -361,7 +363,7 @@ def scrambled_radical_inverse_words(index, base: int, scramble: str = "none", se
 
 def _words(index, base: int, scramble: str, seed, digits: int):
     if scramble == "affine":
-        return _affine_words(index, base, seed, digits)
+        return affine_words(index, base, seed, digits)
     if base == 2:
         w = arrays.brev(index if digits == WORD_BITS else index & ((1 << digits) - 1))
         if scramble == "none":
@@ -419,8 +421,11 @@ def _cell_words(base: int, digits: int) -> np.ndarray:
 
 
 
-def _affine_words(index, base: int, seed, digits: int):
-    """Words of the affine scramble (module doc) of ``index`` with ``digits`` digits."""
+def affine_words(index, base: int, seed, digits: int, *, reduced: bool = False):
+    """Words of the affine scramble (module doc) of ``index`` with ``digits`` digits, as
+    ``scrambled_radical_inverse_words(index, base, "affine", seed, digits)`` gives them;
+    ``reduced=True`` promises every index is below b^digits (the per-pixel form's are),
+    which skips a reduction in kernels. Inputs are not checked here."""
     key = _as_key(seed, index)
     d_aff = min(digits, affine_digits(base))
     # Hashes of (seed, base) draw a and c; the tail of a point, a hash of (h_c, z), and
@@ -440,7 +445,7 @@ def _affine_words(index, base: int, seed, digits: int):
     u = _below(h_a, (base - 1) * (big // base))
     a = u + _divide(u, base - 1) + 1
     c = _below(h_c, big)
-    x = index - _divide(index, big) * big
+    x = index if reduced else index - _divide(index, big) * big
     y = a * x + c                                  # < b^2D <= 2^32
     z = y - _divide(y, big) * big
     if digits == d_aff:
