@@ -619,6 +619,25 @@ def test_halton_pixel_none_reads_consecutive_blocks_of_one_sequence():
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
 
 
+def test_halton_pixel_affine_beyond_the_affine_digits_keeps_its_strata():
+    # capacities above 3^10 take the digit-by-digit chain after the affine part: every
+    # aligned block of 3^k samples still fills the 3^k base-3 cells (here the first 3^11
+    # and the 3^10 after them, where a multiply-add left unreduced would wrap), numpy and
+    # Dr.Jit alike
+    UInt32 = jit_types().UInt32
+    cap = 1 << 18
+    n = 3 ** 11 + 3 ** 10
+    j = np.arange(n, dtype=np.uint32)
+    for key in (5, 6):
+        _, y = halton.pixel_words(j, 0, n, "affine", keys(key, n), capacity=cap)
+        y = y.astype(np.uint64)
+        assert one_per_cell(y[: 3 ** 11], 3 ** 11)
+        assert one_per_cell(y[3 ** 11:], 3 ** 10)
+        _, yj = halton.pixel_words(UInt32(j), 0, n, "affine", UInt32(keys(key, n)),
+                                   capacity=cap)
+        assert np.array_equal(np.array(yj), y)
+
+
 def test_halton_pixel_none_digit_bound_keeps_the_words():
     # with the pixel count given the kernel computes fewer base-3 digits; the words of the
     # last pixels (largest global indices) must not change, numpy and Dr.Jit alike

@@ -191,7 +191,6 @@ def test_clone_continues_identically_and_fork_is_fresh():
     ({"sample_count": 0}, "sample_count"),
     ({"scramble": "bogus"}, "scramble must be one of"),
     ({"seed": -1}, "seed"),
-    ({"sample_count": 4.0}, "sample_count.*integer"),  # Mitsuba refuses it first
     ({"max_sample_count": 2.5}, "max_sample_count must be an integer"),
 ])
 def test_bad_parameters_raise_at_load(props, match):
@@ -207,6 +206,12 @@ def test_lattice_generator_must_be_coprime():
 def test_unknown_property_is_an_error():
     with pytest.raises(Exception, match="scrambel"):
         load("sobol", scrambel="owen")
+
+
+def test_set_sample_count_refuses_a_float():
+    s = load("sobol", sample_count=16)
+    with pytest.raises(ValueError, match="sample_count must be an integer >= 1, got 4.0"):
+        s.set_sample_count(4.0)
 
 
 def test_point_sets_refuse_sample_offset():
@@ -310,9 +315,12 @@ def test_samples_inside_a_symbolic_loop_equal_those_outside(kind, scramble):
 def test_every_family_refuses_non_integer_counts_alike(name):
     # one rule (hashing.check_int): integers only, never a float or bool converted
     from lowdisc import sequences
-    for bad in (4.0, True, "4"):
-        with pytest.raises(ValueError, match="n must be an integer"):
-            sequences.points(name, bad, 2)
-        with pytest.raises(ValueError, match="dim must be an integer"):
-            sequences.points(name, 4, bad if bad is not True else 2.0)
+    # both through the front door and the family's own points()
+    for points in (lambda n, d: sequences.points(name, n, d),
+                   lambda n, d: sequences.family(name).points(n, d)):
+        for bad in (4.0, True, "4"):
+            with pytest.raises(ValueError, match=r"n( \(.*\))? must be an integer"):
+                points(bad, 2)
+            with pytest.raises(ValueError, match="dim must be an integer"):
+                points(4, bad if bad is not True else 2.0)
     assert sequences.points(name, np.int64(4), np.int32(2)).shape == (4, 2)

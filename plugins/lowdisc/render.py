@@ -47,7 +47,7 @@ def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) 
     import mitsuba as mi
     from .sequences.hashing import check_int
     spp = check_int(spp, "spp", 1)
-    if not isinstance(passes, int) or passes < 1 or spp % passes:
+    if check_int(passes, "passes", 1) and spp % passes:
         raise ValueError(f"passes must be a positive divisor of spp={spp}, got {passes}")
     sampler = _lowdisc_sampler(scene, sensor)
     per = spp // passes

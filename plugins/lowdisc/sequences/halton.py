@@ -63,10 +63,9 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
         raise ValueError(f"dim must be an integer in 1..{MAX_DIM}, got {dim!r}")
     if not _is_int(seed):
         raise ValueError(f"seed must be an integer, got {seed!r}")
-    if not _is_int(n) or not _is_int(start) or n < 0 or start < 0 \
-            or start + n > MAX_INDEX + 1:
-        raise ValueError(f"need integers n >= 0, start >= 0 and start + n <= 2^32; "
-                         f"got n={n!r}, start={start!r}")
+    n, start = hashing.check_int(n, "n", 0), hashing.check_int(start, "start", 0)
+    if start + n > MAX_INDEX + 1:
+        raise ValueError(f"need start + n <= 2^32; got n={n!r}, start={start!r}")
     index = np.arange(start, start + n, dtype=np.uint64).astype(np.uint32)
     out = np.empty((n, dim), dtype=np.uint32)
     for d in range(dim):

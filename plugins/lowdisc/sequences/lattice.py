@@ -49,13 +49,7 @@ _PAD_TAG = 0x1A7D
 
 # --- validation -------------------------------------------------------------------------
 
-def _is_int(value) -> bool:
-    if isinstance(value, bool):
-        return False
-    try:
-        return int(value) == value
-    except (TypeError, ValueError):
-        return False
+_is_int = hashing._is_int  # integers only (hashing.check_int's rule): 4.0 is refused
 
 
 def _check_n(n) -> int:
@@ -250,8 +244,7 @@ def korobov_multipliers(n: int, generator: int, dim: int) -> list[int]:
 def words(n: int, dim: int = 2, generator=None, criterion: str = "mindist") -> np.ndarray:
     """Unrotated words of the N-point lattice, numpy uint32, shape (N, dim)."""
     n = _check_n(n)
-    if not _is_int(dim) or dim < 1:
-        raise ValueError(f"dim must be a positive integer, got {dim!r}")
+    dim = hashing.check_int(dim, "dim", 1)
     g = resolve_generator(n, generator, criterion)
     a = korobov_multipliers(n, g, int(dim))
     if dim > 2 and len(set(a)) < len(a):

@@ -264,15 +264,10 @@ def _digit_terms(digit_list, base: int) -> list:
     return terms
 
 
-# Device copies of the small tables below (_reversed_digits, _cell_words), per array type.
+# Device copies of the small tables below (_reversed_digits, _cell_words), per array type,
+# keyed by the host table's address: the host tables are cached without eviction, so an
+# address is never reused by another table.
 _DEVICE_TABLES: dict = {}
-
-
-def _lookup(table: np.ndarray, index):
-    """table[index] for word indices: numpy indexing, or a gather from a device copy."""
-    if arrays.is_jit(index):
-        return arrays.gather(table, index, _DEVICE_TABLES)
-    return table[np.asarray(index, dtype=np.int64)]
 
 
 def _digits(q, base: int, count: int):
@@ -285,7 +280,7 @@ def _digits(q, base: int, count: int):
     return digits, q
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=None)
 def _reversed_digits(base: int, k: int) -> np.ndarray:
     """R[r]: the k base-b digits of r (r < b^k) read in reverse, as an integer."""
     r = np.arange(base ** k, dtype=np.int64)
@@ -313,7 +308,9 @@ def _grouped_terms(index, base: int, digits: int) -> list:
         big = base ** size
         q_next = _divide(q, big)
         r = q - q_next * big
-        terms.append((_lookup(_reversed_digits(base, size), r), big))
+        # one digit reversed is itself
+        terms.append((r if size == 1 else
+                      arrays.gather(_reversed_digits(base, size), r, _DEVICE_TABLES), big))
         q = q_next
     return terms
 
@@ -401,15 +398,10 @@ def affine_digits(base: int) -> int:
     indices of b^D and more have, are scrambled digit by digit as in ``"owen"``, keyed by
     the affine part's result, so the pairwise law stays Owen's."""
     base = _check_base(base)
-    if base == 2:
-        return WORD_BITS
-    k = 1
-    while base ** (k + 1) <= MAX_BASE:
-        k += 1
-    return k
+    return WORD_BITS if base == 2 else _group_size(base)
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=None)
 def _cell_words(base: int, digits: int) -> np.ndarray:
     """Words of Phi_b(z) with ``digits`` digits for every z < b^digits (<= 2^16 entries):
     the lower edge of the cell of each scrambled index, read by one gather in kernels."""
@@ -445,13 +437,14 @@ def affine_words(index, base: int, seed, digits: int, *, reduced: bool = False):
     u = _below(h_a, (base - 1) * (big // base))
     a = u + _divide(u, base - 1) + 1
     c = _below(h_c, big)
-    x = index if reduced else index - _divide(index, big) * big
+    # indices below b^digits need no reduction mod b^D_aff only when D_aff = digits
+    x = index if reduced and digits == d_aff else index - _divide(index, big) * big
     y = a * x + c                                  # < b^2D <= 2^32
     z = y - _divide(y, big) * big
     if digits == d_aff:
         # the lower edge of z's cell at level D, plus a uniform tail of floor(2^32 / b^D)
         # words, all inside the cell (the strata survive exactly)
-        lower = _lookup(_cell_words(base, digits), z)
+        lower = arrays.gather(_cell_words(base, digits), z, _DEVICE_TABLES)
         tail = _below(hashing.hash_combine(h_c, z), (1 << WORD_BITS) // big)
         return lower + tail
     # Indices of b^D and more: digits beyond D nested, keyed by z and the digits before
