@@ -132,6 +132,7 @@ def make_sampler_class(name: str):
         def __init__(self, props=None, config=None):
             props = mi.Properties() if props is None else props
             super().__init__(props)
+            self._in_base = False
             self.config = dict(config) if config is not None else _read_properties(name, props)
             self.sample_offset = 0
             self._pixel_key = None
@@ -158,7 +159,20 @@ def make_sampler_class(name: str):
                 return self.config["capacity"]
             return need
 
+        # Python code that calls seed() or set_sample_count() reaches these overrides
+        # directly, and their super() call goes through Mitsuba's binding, which
+        # dispatches to the Python override once more (Mitsuba's C++ calls them once).
+        # _base_call marks that inner call, which then only updates the C++ base.
+        def _base_call(self, method, *args):
+            self._in_base = True
+            try:
+                getattr(super(), method)(*args)
+            finally:
+                self._in_base = False
+
         def set_sample_count(self, spp):
+            if self._in_base:
+                return super().set_sample_count(spp)
             spp = hashing.check_int(spp, f"{name} sampler: sample_count", 1)
             count = family.check_count(spp, **self.config["params"])
             if count != spp:
@@ -167,7 +181,7 @@ def make_sampler_class(name: str):
             elif name in ("sobol", "hammersley") and count & (count - 1):
                 mi.Log(mi.LogLevel.Warn, f"{name} sampler: {count} samples per pixel is not "
                        "a power of two, so a pixel's samples do not form a (0, m, 2)-net")
-            super().set_sample_count(count)
+            self._base_call("set_sample_count", count)
 
         def set_max_sample_count(self, count: int) -> None:
             """Fix the largest number of samples a pixel will use (0: the sample count).
@@ -204,7 +218,7 @@ def make_sampler_class(name: str):
             the pixels it chooses."""
             if not jit:
                 raise RuntimeError(f"{name} sampler: seed_lanes needs a JIT variant")
-            super().seed(0, dr.width(pixel))
+            self._base_call("seed", 0, dr.width(pixel))
             s = mi.UInt32(seed) + self.config["base_seed"]
             self._pixel = mi.UInt32(pixel)
             self._pixels = int(pixels)
@@ -215,7 +229,9 @@ def make_sampler_class(name: str):
 
         # -- Mitsuba's interface ---------------------------------------------------
         def seed(self, seed, wavefront_size=0xFFFFFFFF):
-            super().seed(seed, wavefront_size)
+            if self._in_base:
+                return super().seed(seed, wavefront_size)
+            self._base_call("seed", seed, wavefront_size)
             base = self.config["base_seed"]
             if jit:
                 size = self.wavefront_size()
@@ -253,7 +269,8 @@ def make_sampler_class(name: str):
         def advance(self):
             if jit:
                 raise RuntimeError(MULTIPASS_MESSAGE.format(name=name))
-            super().advance()
+            # (the C++ base only moves counters that lowdisc does not use: not called, so
+            # that advance() from Python moves on one sample, not two)
             self._index = self._index + 1
             self._dim = 0
             self._advances = getattr(self, "_advances", 0) + 1
@@ -348,8 +365,8 @@ def make_sampler_class(name: str):
         def clone(self):
             other = self.fork()
             if self._pixel_key is not None:
-                if jit and self.wavefront_size():
-                    other.seed(0, self.wavefront_size())  # sets the C++ base's wavefront
+                if self.wavefront_size():
+                    other._base_call("seed", 0, self.wavefront_size())  # the base's size
                 state = ("_pixel_key", "_index", "_pixel")
                 for attr in state:
                     value = getattr(self, attr)

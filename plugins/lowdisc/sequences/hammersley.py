@@ -63,6 +63,9 @@ def fraction_words(index, n: int):
     """
     n = _check_n(n)
     m = n.bit_length() - 1
+    if n == 1:
+        # index is 0; a shift by 32 would be poison in a kernel (any value, each run)
+        return index & 0
     if n == 1 << m:
         return index << (32 - m) if m < 32 else index
     if arrays.is_jit(index):
