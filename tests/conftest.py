@@ -71,3 +71,21 @@ def zoneplate_variance(width, height, k=None):
     mean = references.zoneplate(width, height, k)
     second = -0.25 + mean + 0.25 * references.zoneplate(width, height, 2.0 * k)
     return np.maximum(second - mean * mean, 0.0)
+
+
+def pytest_collection_finish(session):
+    """Freeze what collection left alive (modules, Mitsuba, parametrisations) out of the
+    cyclic collector's reach, so that the collection after every test below is cheap."""
+    import gc
+    gc.collect()
+    gc.freeze()
+
+
+@pytest.fixture(autouse=True)
+def free_scenes_after_each_test():
+    """Free each test's scenes (garbage in reference cycles included) before the next test
+    traces a kernel: a stale scene registered with Mitsuba adds call targets, and freed by
+    the collector in the middle of a later trace it aborts Dr.Jit (see lowdisc.tracing)."""
+    yield
+    import lowdisc
+    lowdisc.free_garbage()

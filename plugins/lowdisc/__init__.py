@@ -3,10 +3,14 @@
 ``lowdisc.sequences`` holds the sequence math (numpy and Dr.Jit), ``lowdisc.metrics`` the
 discrepancy and image-error measures, ``lowdisc.mitsuba`` the Mitsuba plugins. After
 ``mi.set_variant(...)``, call ``lowdisc.register()`` (again after any variant change) so
-that scenes can say ``<sampler type="sobol">``.
+that scenes can say ``<sampler type="sobol">``. Render inside ``lowdisc.render_guard()`` (or
+free finished scenes with ``gc.collect()``): see ``lowdisc.tracing`` for the Dr.Jit abort
+it prevents.
 """
 
 __version__ = "0.1.0"
+
+from .tracing import free_garbage, render_guard  # noqa: E402  (see lowdisc.tracing)
 
 
 def register(variant: str | None = None) -> None:

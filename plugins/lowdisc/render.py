@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .tracing import render_guard
+
 
 def _lowdisc_sampler(scene, sensor_index=0):
     sampler = scene.sensors()[sensor_index].sampler()
@@ -36,6 +38,7 @@ def _lowdisc_sampler(scene, sensor_index=0):
     return sampler
 
 
+@render_guard()
 def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) -> np.ndarray:
     """Render ``spp`` samples per pixel in ``passes`` passes of spp/passes samples each.
 
@@ -79,6 +82,7 @@ class ProgressiveResult:
         return int(self.counts.sum())
 
 
+@render_guard()
 def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
                        target: float | None = None, error: str = "relative",
                        replicates: int = 4, seed: int = 0, floor: float = 1e-2,

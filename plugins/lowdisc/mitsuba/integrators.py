@@ -35,6 +35,7 @@ import numpy as np
 from ..sampling import spherical_rectangle as srect
 from ..sampling import spherical_triangle as stri
 from ..sampling import vector_math as vm
+from ..tracing import render_guard
 
 LIGHT_SAMPLING = ("solid_angle", "area")
 
@@ -273,6 +274,9 @@ def make_integrator_class():
             weight = dr.select(ok & (pdf_full > 0), radiance / pdf_full, 0.0)
             return weight, pdf_full, direction, ok
 
+        # Mitsuba's calls on emitters and BSDFs below target every registered instance:
+        # no scene may be freed between two of them (see lowdisc.tracing).
+        @render_guard()
         def sample(self, scene, sampler, ray, medium=None, active=True):
             active = mi.Bool(active)
             ctx = mi.BSDFContext()

@@ -22,11 +22,13 @@ def timed_render(scene, seed: int):
     """(image, seconds) of one ``mi.render``, timed to the end of the kernel."""
     import drjit as dr
     import mitsuba as mi
-    start = time.perf_counter()
-    image = mi.render(scene, seed=int(seed))
-    dr.eval(image)
-    dr.sync_thread()
-    return image, time.perf_counter() - start
+    from ..tracing import render_guard
+    with render_guard():
+        start = time.perf_counter()
+        image = mi.render(scene, seed=int(seed))
+        dr.eval(image)
+        dr.sync_thread()
+        return image, time.perf_counter() - start
 
 
 def render_and_score(load, references: dict, *, seeds, repeats: int, out_dir: Path | None,

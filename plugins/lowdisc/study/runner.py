@@ -5,15 +5,23 @@ exists is skipped, so an interrupted study resumes where it stopped; a job's ima
 row are written atomically, so nothing half-written is taken as finished. Parts that need
 another colour mode (mono for grey patterns, rgb for the coloured light scenes) switch the
 Mitsuba variant between jobs, keeping the backend the user chose.
+
+Every job's scenes are freed as soon as it ends (a cyclic collection after each job), so
+that no finished scene stays registered with Mitsuba into the next job's trace (see
+``lowdisc.tracing``). The objects alive when the run starts (modules, plugins) are frozen
+out of the collector's reach for the run, which makes that collection take microseconds
+instead of the ~80 ms of a full pass over Mitsuba's and matplotlib's objects.
 """
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 from dataclasses import dataclass
 from typing import Callable
 
+from ..tracing import free_garbage
 from .store import ResultStore
 
 
@@ -56,6 +64,8 @@ def run_jobs(jobs: list[Job], store: ResultStore, variant_for: Callable[[str], s
     """Run every unfinished job; returns counts of run and skipped jobs."""
     bar = Progress(len(jobs)) if progress else None
     ran = skipped = 0
+    gc.collect()
+    gc.freeze()  # undone below; an exception leaves it frozen, which only keeps memory
     for i, job in enumerate(jobs):
         if store.done(job.id):
             skipped += 1
@@ -66,12 +76,14 @@ def run_jobs(jobs: list[Job], store: ResultStore, variant_for: Callable[[str], s
             bar.show(i, job.description)
         variant = variant_for(job.colour)
         rows = job.run(variant)
+        free_garbage()
         for row in rows:
             row.setdefault("job", job.id)
         store.put(job.id, rows)
         ran += 1
         if bar:
             bar.show(i + 1, job.description)
+    gc.unfreeze()
     if bar:
         bar.close()
     return {"ran": ran, "skipped": skipped}
