@@ -3,25 +3,17 @@
 EXR keeps the rendered float32 values exactly (ZIP compression, lossless) with a single
 ``Y`` channel for grey images and ``R``, ``G``, ``B`` for colour. PNG previews are tone
 mapped for viewing only; error maps show signed error on a diverging scale. Writes are
-atomic (a temporary file renamed into place), so an interrupted study never leaves a
-half-written image behind.
+atomic (``lowdisc.atomic``: a temporary file renamed into place), so an interrupted study
+never leaves a half-written image behind.
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-
-def _atomic_target(path: Path):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    return path, tmp
+from . import atomic
 
 
 def as_array(image) -> np.ndarray:
@@ -42,14 +34,9 @@ def write_exr(path, image) -> Path:
     else:
         raise ValueError(f"image must be (H, W), (H, W, 1) or (H, W, 3), got shape {a.shape}")
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-    path, tmp = _atomic_target(path)
-    try:
-        OpenEXR.File(header, channels).write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    with atomic.replacing(path) as tmp:
+        OpenEXR.File(header, channels).write(str(tmp))
+    return Path(path)
 
 
 def read_exr(path) -> np.ndarray:
@@ -69,13 +56,16 @@ def _save_png(path, rgb_or_grey, **imshow):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    path, tmp = _atomic_target(path)
-    try:
+    with atomic.replacing(path) as tmp:
         plt.imsave(tmp, rgb_or_grey, format="png", **imshow)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    return Path(path)
+
+
+def save_figure(fig, path, **savefig) -> Path:
+    """``fig.savefig`` as an atomic write (the format follows the name of ``path``)."""
+    path = Path(path)
+    with atomic.replacing(path) as tmp:
+        fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", **savefig)
     return path
 
 

@@ -140,8 +140,7 @@ def figures_job(*, counts=(256, 1024), variant: str, out_dir: Path) -> list[dict
         fig.suptitle("Arvo's map of the first N points (the paper's Figs. 7-11)", fontsize=10)
         fig.tight_layout()
         path = Path(out_dir) / "plots" / f"sphere-{name}.png"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=100)
+        images.save_figure(fig, path, dpi=100)
         plt.close(fig)
     return rows
 

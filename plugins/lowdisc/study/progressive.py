@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import atomic, images
 from .specs import SamplerSpec
 
 FIG12_ROUNDS = 4
@@ -74,8 +75,7 @@ def fig12_job(labels, *, variant: str, out_dir: Path) -> list[dict]:
                  "4 x 4 strata", fontsize=9)
     fig.tight_layout()
     path = Path(out_dir) / "plots" / "fig12_progressive.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    images.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return rows
 
@@ -95,7 +95,6 @@ def _load(scene: str, spec: SamplerSpec, size: int):
 def adaptive_job(scene: str, spec: SamplerSpec, *, size: int, uniform_spp, targets,
                  max_spp: int, replicates: int, seeds, variant: str,
                  out_dir: Path) -> list[dict]:
-    from .. import images
     from ..metrics import image_error
     from ..render import render_progressive
     loaded, ref = _load(scene, spec, size)
@@ -123,8 +122,9 @@ def adaptive_job(scene: str, spec: SamplerSpec, *, size: int, uniform_spp, targe
                    "rounds": len(res.rounds), "replicates": replicates}
             if mode == "adaptive" and seed == seeds[0] and target == min(targets):
                 name = f"{scene}-{spec.label}-target{target}"
-                (Path(out_dir) / "plots").mkdir(parents=True, exist_ok=True)
-                np.save(Path(out_dir) / "plots" / f"counts-{name}.npy", res.counts)
+                with atomic.replacing(Path(out_dir) / "plots" / f"counts-{name}.npy") as tmp:
+                    with open(tmp, "wb") as f:  # a file object: np.save would add ".npy"
+                        np.save(f, res.counts)
                 _count_map(Path(out_dir) / "plots" / f"counts-{name}.png", res.counts,
                            f"{scene}, {spec.label}: samples per pixel (target {target})")
                 images.write_exr(Path(out_dir) / "images" / f"adaptive-{name}.exr", res.image)
@@ -145,5 +145,5 @@ def _count_map(path: Path, counts: np.ndarray, title: str):
     ax.set_title(title, fontsize=8)
     ax.set_xticks([]), ax.set_yticks([])
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    images.save_figure(fig, path, dpi=100)
     plt.close(fig)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import images
 from . import paper
 from .document import Document
 from .store import atomic_write_text
@@ -315,8 +316,7 @@ def _curves(doc, config, rows, out_dir):
                 budgets_tables.append((pattern, list(curves), rows_b))
     fig.tight_layout()
     path = Path(out_dir) / "plots" / "error_vs_time.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    images.save_figure(fig, path, dpi=110)
     plt.close(fig)
     doc.figure("plots/error_vs_time.png", "RMSE against render time, log-log, one curve per "
                f"sampler over spp {min(config.curve_spp)}..{max(config.curve_spp)}.")
@@ -331,7 +331,6 @@ def _curves(doc, config, rows, out_dir):
 
 
 def _image_grid(doc, config, rows, out_dir):
-    from .. import images
     from . import patterns as pattern_part
     pr = [r for r in rows if r["part"] == "patterns" and r.get("image")]
     if not pr:
@@ -434,8 +433,7 @@ def _lights(doc, config, rows, out_dir):
                         f"area sampling at {b['time'] / a['time']:.2f}x the time.")
         fig.tight_layout()
         path = Path(out_dir) / "plots" / "lights_error_vs_time.png"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=100)
+        images.save_figure(fig, path, dpi=100)
         plt.close(fig)
         doc.figure("plots/lights_error_vs_time.png",
                    "Relative RMSE against time per light scene; solid lines solid-angle "
@@ -598,7 +596,8 @@ def _adaptive(doc, config, rows, out_dir):
                 doc.figure(r["count_map"], f"{scene}, {r['sampler']}: samples per pixel, "
                            f"adaptive, target {r['target']}")
         fig.tight_layout()
-        fig.savefig(Path(out_dir) / "plots" / "adaptive_error_vs_time.png", dpi=100)
+        images.save_figure(fig, Path(out_dir) / "plots" / "adaptive_error_vs_time.png",
+                           dpi=100)
         plt.close(fig)
         doc.figure("plots/adaptive_error_vs_time.png", "Error against time, adaptive (solid) "
                    "and uniform progressive (dashed).")

@@ -13,9 +13,9 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
-import os
-import tempfile
 from pathlib import Path
+
+from ..atomic import write_bytes as atomic_write_bytes, write_text as atomic_write_text
 
 
 def job_id(**fields) -> str:
@@ -24,26 +24,6 @@ def job_id(**fields) -> str:
     digest = hashlib.sha1(text.encode()).hexdigest()[:12]
     head = "-".join(str(fields[k]) for k in sorted(fields) if k in ("kind", "scene", "sampler"))
     return f"{head}-{digest}" if head else digest
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    atomic_write_bytes(path, text.encode())
 
 
 class ResultStore:
