@@ -5,15 +5,76 @@ Most tests work on a copy of one tiny finished study (the ``template`` fixture, 
 per module) so that each fault costs only the rerun of the job it breaks.
 """
 
+import json
 import os
+import shutil
 import stat
+from pathlib import Path
 
 import pytest
+from conftest import jit_variant
 
 pytest.importorskip("mitsuba")
 
 from lowdisc import images  # noqa: E402
-from lowdisc.study import store  # noqa: E402
+from lowdisc.study import report, run_study, store  # noqa: E402
+from lowdisc.study.specs import StudyConfig  # noqa: E402
+
+UMASK = 0o027       # the template study runs under it (not the usual 022, to tell them apart)
+
+
+def tiny_config():
+    c = StudyConfig.quick()
+    c.size, c.spp, c.seeds, c.repeats = 16, (4,), (0,), 1
+    c.samplers, c.patterns, c.parts = ("sobol", "independent"), ("zoneplate",), ("patterns",)
+    c.discrepancy_pixels = 2
+    return c
+
+
+@pytest.fixture(scope="module")
+def variant():
+    from lowdisc import variants
+    try:
+        return variants.in_colour(jit_variant("mono"), "mono")
+    except variants.VariantError as err:
+        pytest.skip(str(err))
+
+
+@pytest.fixture(scope="module")
+def template(tmp_path_factory, variant):
+    """A finished tiny study (2 renders, 2 point sets), run under UMASK."""
+    out = tmp_path_factory.mktemp("template")
+    old = os.umask(UMASK)
+    try:
+        assert run_study(tiny_config(), out, variant=variant, progress=False)["ran"] == 4
+    finally:
+        os.umask(old)
+    return out
+
+
+@pytest.fixture
+def study(template, tmp_path):
+    """A copy of the template study to break."""
+    return shutil.copytree(template, tmp_path / "study")
+
+
+def rerun(out, variant, capfd):
+    """Run the tiny study again in ``out``: (counts, stderr lines). capfd, not capsys:
+    OpenEXR would print to the file descriptors themselves."""
+    capfd.readouterr()
+    counts = run_study(tiny_config(), out, variant=variant, progress=False)
+    return counts, capfd.readouterr().err.splitlines()
+
+
+def sobol_render(out):
+    """(job id, rows) of the template's sobol render job."""
+    for path in sorted((out / "rows").glob("render-sobol-*.json")):
+        return path.stem, json.loads(path.read_text())
+    raise AssertionError("no sobol render row")
+
+
+def results(out):
+    return json.loads((out / "results.json").read_text())
 
 
 def _mode(path) -> int:
@@ -52,3 +113,107 @@ def test_figures_are_written_atomically_and_follow_the_umask(tmp_path):
         plt.close(fig)
     assert path.read_bytes().startswith(b"\x89PNG") and _mode(path) == 0o640
     assert [p.name for p in path.parent.iterdir()] == ["f.png"]
+
+
+def _empty_object(study, jid, image):
+    (study / "rows" / f"{jid}.json").write_text("{}")
+
+
+def _empty_list(study, jid, image):
+    (study / "rows" / f"{jid}.json").write_text("[]")
+
+
+def _truncated_row(study, jid, image):
+    row = study / "rows" / f"{jid}.json"
+    row.write_bytes(row.read_bytes()[:50])
+
+
+def _deleted_image(study, jid, image):
+    (study / image).unlink()
+
+
+def _truncated_image(study, jid, image):
+    path = study / image
+    path.write_bytes(path.read_bytes()[:400])
+
+
+@pytest.mark.parametrize("damage,says", [
+    (_empty_object, "rows/{jid}.json holds a JSON dict, not a list of rows"),
+    (_empty_list, "rows/{jid}.json holds no rows"),
+    (_truncated_row, "rows/{jid}.json is not valid JSON"),
+    (_deleted_image, "{image} is missing"),
+    (_truncated_image, "{image} is not a readable EXR"),
+])
+def test_a_broken_job_is_redone_and_named_in_one_line(study, template, variant, capfd,
+                                                      damage, says):
+    jid, rows = sobol_render(study)
+    image = rows[0]["image"]
+    damage(study, jid, image)
+    counts, err = rerun(study, variant, capfd)
+    assert counts["ran"] == 1 and counts["skipped"] == 3
+    assert len(err) == 1 and err[0].startswith(f"lowdisc: redoing {jid}: "
+                                               + says.format(jid=jid, image=image)), err
+    assert images.read_exr(study / image).shape == (16, 16)   # rebuilt
+    assert store.ResultStore(study).done(jid)
+    assert len(results(study)) == len(results(template))
+    assert (study / "previews" / f"{Path(image).stem}.png").is_file()
+
+
+def test_an_intact_study_is_kept_whole(study, variant, capfd):
+    counts, err = rerun(study, variant, capfd)
+    assert counts["ran"] == 0 and counts["skipped"] == 4 and err == []
+
+
+def test_report_skips_a_preview_whose_image_is_gone(study, capfd):
+    rows = results(study)
+    lost = next(r["image"] for r in rows if r.get("image"))
+    (study / lost).unlink()
+    capfd.readouterr()
+    report.write_report(tiny_config(), rows, study)     # must not raise
+    err = capfd.readouterr().err.splitlines()
+    assert err == [f"lowdisc: report: no preview, {lost} is missing"]
+    assert f"no preview ({lost} is missing)" in (study / "report.md").read_text()
+
+
+def test_store_errors_name_the_file_in_one_line(tmp_path):
+    st = store.ResultStore(tmp_path)
+    st.put("a", [{"x": 1}])
+    (tmp_path / "rows" / "a.json").write_text('[{"x": 1}')
+    with pytest.raises(store.StoreError, match=r"^rows/a\.json is not valid JSON"):
+        st.get("a")
+    assert st.check("never-run") == "rows/never-run.json is missing"
+    with pytest.raises(ValueError, match="not a non-empty list of rows"):
+        st.put("b", [])
+
+
+def _fig12(**kw):
+    from lowdisc.study import progressive
+    return progressive.fig12_job(("sobol", "gfsr"), **kw)
+
+
+def _sphere_figures(**kw):
+    from lowdisc.study import lights
+    return lights.figures_job(counts=(16,), **kw)
+
+
+def _adaptive(**kw):
+    from lowdisc.study import progressive
+    from lowdisc.study.specs import spec
+    return progressive.adaptive_job("zoneplate", spec("sobol"), size=8, uniform_spp=(8,),
+                                    targets=(0.1,), max_spp=16, replicates=2, seeds=(0,),
+                                    **kw)
+
+
+@pytest.mark.parametrize("job,colour", [(_fig12, "rgb"), (_sphere_figures, "rgb"),
+                                        (_adaptive, "mono")])
+def test_jobs_name_every_file_they_write(tmp_path, job, colour):
+    """What a rerun verifies is what the rows name (store.FILE_KEYS): a file a job writes
+    without naming it could be lost unnoticed."""
+    from lowdisc import variants
+    try:
+        name = variants.set_variant(variants.in_colour(jit_variant(colour), colour))
+    except variants.VariantError as err:
+        pytest.skip(str(err))
+    rows = job(variant=name, out_dir=tmp_path)
+    written = {str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file()}
+    assert set(store.files_of(rows)) == written

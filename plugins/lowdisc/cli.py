@@ -239,7 +239,12 @@ def main(argv=None) -> int:
         print(f"lowdisc: error: {err}", file=sys.stderr)
         return 2
     except Exception as err:
+        from .images import ImageError
+        from .study.store import StoreError
         from .variants import VariantError
+        if isinstance(err, (StoreError, ImageError)):   # a damaged file, named in one line
+            print(f"lowdisc: error: {err}", file=sys.stderr)
+            return 1
         if not isinstance(err, VariantError):
             raise
         print(f"lowdisc: error: {err}", file=sys.stderr)

@@ -9,6 +9,10 @@ never leaves a half-written image behind.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -39,17 +43,90 @@ def write_exr(path, image) -> Path:
     return Path(path)
 
 
+class ImageError(ValueError):
+    """An image file that is missing or cannot be read; ``str()`` is one line naming it."""
+
+    def __init__(self, path, problem: str):
+        self.path, self.problem = Path(path), problem
+        super().__init__(f"{path} {problem}")
+
+
+@contextlib.contextmanager
+def _c_output_captured():
+    """Collect what C++ code prints to the process's stdout and stderr (file descriptors 1
+    and 2) in this block: OpenEXR prints there why it cannot read a file (a warning on
+    stdout, the reason on stderr) and raises a vaguer exception ("file has 0 parts").
+    Yields a function returning the text captured so far."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    with tempfile.TemporaryFile() as buf:
+        saved = {fd: os.dup(fd) for fd in (1, 2)}
+        for fd in saved:
+            os.dup2(buf.fileno(), fd)
+        try:
+            yield lambda: (buf.seek(0), buf.read().decode(errors="replace"))[1]
+        finally:
+            for fd, copy in saved.items():
+                os.dup2(copy, fd)
+                os.close(copy)
+
+
 def read_exr(path) -> np.ndarray:
+    """The pixels of an EXR file written by ``write_exr``, (H, W) or (H, W, 3) float32.
+    Raises ImageError (one line naming the file) if it is missing, truncated or corrupt."""
     import OpenEXR
-    with OpenEXR.File(str(path)) as f:
-        channels = f.channels()
-        if "Y" in channels:
-            return np.array(channels["Y"].pixels, dtype=np.float32)
-        if "RGB" in channels:   # OpenEXR 3's Python API groups R, G, B into one channel
-            return np.array(channels["RGB"].pixels, dtype=np.float32)
-        if all(c in channels for c in "RGB"):
-            return np.stack([np.array(channels[c].pixels, dtype=np.float32) for c in "RGB"], -1)
-        raise ValueError(f"{path}: expected a Y or R, G, B channels, found {list(channels)}")
+    path = Path(path)
+    if not path.is_file():
+        raise ImageError(path, "is missing")
+    with _c_output_captured() as captured:
+        try:
+            with OpenEXR.File(str(path)) as f:
+                channels = f.channels()
+                found = list(channels)
+                if "Y" in channels:
+                    image = np.array(channels["Y"].pixels, dtype=np.float32)
+                elif "RGB" in channels:   # OpenEXR 3's Python API groups R, G, B in one
+                    image = np.array(channels["RGB"].pixels, dtype=np.float32)
+                elif all(c in channels for c in "RGB"):
+                    image = np.stack([np.array(channels[c].pixels, dtype=np.float32)
+                                      for c in "RGB"], -1)
+                else:
+                    image = None
+        except (OSError, RuntimeError, ValueError) as err:
+            # OpenEXR's reason, the line it prints starting with the file name, says more
+            said = [line[len(f"{path}: "):] for line in captured().splitlines()
+                    if line.startswith(f"{path}: ")]
+            raise ImageError(path, f"is not a readable EXR ({said[-1] if said else err})") \
+                from None
+        text = captured()
+    if text:        # what a successful read printed is not ours to swallow
+        sys.stderr.write(text)
+    if image is None:
+        raise ImageError(path, f"has no Y or R, G, B channels (found {found})")
+    return image
+
+
+def check_readable(path) -> None:
+    """Raise ImageError unless ``path`` is a file that reads back completely: EXR and PNG
+    images are decoded, .npy arrays loaded, anything else read."""
+    path = Path(path)
+    if not path.is_file():
+        raise ImageError(path, "is missing")
+    suffix = path.suffix.lower()
+    if suffix == ".exr":
+        read_exr(path)
+        return
+    try:
+        if suffix == ".png":
+            from PIL import Image
+            with Image.open(path) as im:
+                im.load()
+        elif suffix == ".npy":
+            np.load(path, allow_pickle=False)
+        else:
+            path.read_bytes()
+    except (OSError, ValueError, SyntaxError) as err:   # PIL raises SyntaxError for bad PNGs
+        raise ImageError(path, f"cannot be read ({err})") from None
 
 
 def _save_png(path, rgb_or_grey, **imshow):

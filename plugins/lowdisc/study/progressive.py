@@ -62,7 +62,8 @@ def fig12_job(labels, *, variant: str, out_dir: Path) -> list[dict]:
                          "points": FIG12_ROUND_SIZE * (r + 1), "variant": variant,
                          "max_stratum_deviation": int(np.abs(counts - (r + 1)).max()),
                          "empty_strata": int((counts == 0).sum()),
-                         "distinct_points": int(distinct)})
+                         "distinct_points": int(distinct),
+                         "figure": "plots/fig12_progressive.png"})
         for t in np.linspace(0, 1, 5):
             ax.axhline(t, color="0.7", lw=0.6)
             ax.axvline(t, color="0.7", lw=0.6)
@@ -129,6 +130,8 @@ def adaptive_job(scene: str, spec: SamplerSpec, *, size: int, uniform_spp, targe
                            f"{scene}, {spec.label}: samples per pixel (target {target})")
                 images.write_exr(Path(out_dir) / "images" / f"adaptive-{name}.exr", res.image)
                 row["count_map"] = f"plots/counts-{name}.png"
+                # named so that a rerun verifies them (store.FILE_KEYS)
+                row["files"] = [f"plots/counts-{name}.npy", f"images/adaptive-{name}.exr"]
             rows.append(row)
     return rows
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import datetime
 import platform
+import sys
 from collections import defaultdict
 from pathlib import Path
 
@@ -347,7 +348,14 @@ def _image_grid(doc, config, rows, out_dir):
         rank = {x: i for i, x in enumerate(config.samplers)}
         for r in sorted((r for r in chosen if r["pattern"] == pattern),
                         key=lambda r: rank.get(r["sampler"], 999)):
-            img = images.read_exr(Path(out_dir) / r["image"])
+            try:
+                img = images.read_exr(Path(out_dir) / r["image"])
+            except images.ImageError as err:
+                # the runner redoes such jobs, so this takes a file lost since: skip it
+                print(f"lowdisc: report: no preview, {r['image']} {err.problem}",
+                      file=sys.stderr)
+                entries.append(f"`{r['sampler']}`: no preview ({r['image']} {err.problem})")
+                continue
             stem = Path(r["image"]).stem
             images.write_png(Path(out_dir) / "previews" / f"{stem}.png", img)
             images.write_error_png(Path(out_dir) / "previews" / f"{stem}-error.png", img, exact,

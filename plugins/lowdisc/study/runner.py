@@ -1,10 +1,11 @@
 """Running a study: jobs in order, each recorded when finished, with a progress bar.
 
-Jobs are plain records (id, part, description, a function to call). A job whose row file
-exists is skipped, so an interrupted study resumes where it stopped; a job's images and
-row are written atomically, so nothing half-written is taken as finished. Parts that need
-another colour mode (mono for grey patterns, rgb for the coloured light scenes) switch the
-Mitsuba variant between jobs, keeping the backend the user chose.
+Jobs are plain records (id, part, description, a function to call). A job the store holds
+as finished, with everything it wrote intact (``ResultStore.check``), is skipped, so an
+interrupted study resumes where it stopped; a job kept from before but broken (its row
+file or one of its images damaged or gone) is redone, with one line on stderr saying why.
+Parts that need another colour mode (mono for grey patterns, rgb for the coloured light
+scenes) switch the Mitsuba variant between jobs, keeping the backend the user chose.
 """
 
 from __future__ import annotations
@@ -45,6 +46,14 @@ class Progress:
             self.stream.write(line + "\n")
         self.stream.flush()
 
+    def note(self, text: str) -> None:
+        """A line of its own (on a terminal it replaces the bar, which the next show
+        redraws)."""
+        if self.tty:
+            self.stream.write("\r" + " " * 160 + "\r")
+        self.stream.write(text + "\n")
+        self.stream.flush()
+
     def close(self) -> None:
         if self.tty:
             self.stream.write("\n")
@@ -57,11 +66,18 @@ def run_jobs(jobs: list[Job], store: ResultStore, variant_for: Callable[[str], s
     bar = Progress(len(jobs)) if progress else None
     ran = skipped = 0
     for i, job in enumerate(jobs):
-        if store.done(job.id):
+        problem = store.check(job.id)
+        if problem is None:
             skipped += 1
             if bar:
                 bar.show(i + 1, f"done before: {job.description}")
             continue
+        if store.row_path(job.id).exists():     # kept from before, but broken
+            message = f"lowdisc: redoing {job.id}: {problem}"
+            if bar:
+                bar.note(message)
+            else:
+                print(message, file=sys.stderr)
         if bar:
             bar.show(i, job.description)
         variant = variant_for(job.colour)

@@ -1,10 +1,14 @@
 """Results of a study on disk: one JSON file per finished job, written atomically.
 
-A study is a list of jobs with stable ids. A job counts as finished exactly when its row
-file ``rows/<id>.json`` exists: rows are written to a temporary file in the same directory
-and renamed into place (``os.replace`` is atomic on POSIX), so an interrupted study never
-leaves a half-written row that a resumed run would take as finished. Images a job writes
-are written the same way, before the row. ``collect`` gathers the rows into
+A study is a list of jobs with stable ids. A job's rows go to ``rows/<id>.json``, written
+to a temporary file in the same directory and renamed into place (``lowdisc.atomic``), so
+an interrupted study never leaves a half-written row; images a job writes are written the
+same way, before the row. The store is the single truth about what is finished, and a
+rerun verifies what it keeps instead of trusting that a file exists: a job is finished
+when its row file holds a non-empty JSON list of rows and every file the rows name
+(``FILE_KEYS``: the EXRs, figures and arrays the job wrote) reads back completely
+(``check``). Anything else (a row replaced or cut short, an image deleted or truncated)
+makes the runner redo the job and say why in one line. ``collect`` gathers the rows into
 ``results.json`` and ``results.csv`` for plotting and the report.
 """
 
@@ -15,7 +19,29 @@ import hashlib
 import json
 from pathlib import Path
 
-from ..atomic import write_bytes as atomic_write_bytes, write_text as atomic_write_text
+from .. import images
+from ..atomic import write_text as atomic_write_text
+
+# Row keys that name files the row's job wrote, relative to the study directory (a value
+# is one path, a list of paths, or None). A kept job is verified by reading them back, so
+# a job that writes a file must name it under one of these keys.
+FILE_KEYS = ("image", "figure", "count_map", "files")
+
+
+class StoreError(ValueError):
+    """A row file that cannot be used; ``str()`` is one line naming it."""
+
+
+def files_of(rows: list[dict]) -> list[str]:
+    """The files (relative paths, each once, in order) that ``rows`` name."""
+    found: dict[str, None] = {}
+    for row in rows:
+        for key in FILE_KEYS:
+            value = row.get(key)
+            for rel in value if isinstance(value, list) else [value]:
+                if rel:
+                    found[str(rel)] = None
+    return list(found)
 
 
 def job_id(**fields) -> str:
@@ -47,30 +73,67 @@ class ResultStore:
     def row_path(self, jid: str) -> Path:
         return self.rows_dir / f"{jid}.json"
 
-    def done(self, jid: str) -> bool:
-        return self.row_path(jid).is_file()
-
     def put(self, jid: str, rows: list[dict]) -> None:
         """Record a finished job (a job may produce several rows, e.g. one per seed)."""
+        if not (isinstance(rows, list) and rows and all(isinstance(r, dict) for r in rows)):
+            # a row file without rows would read as broken, and the job be redone forever
+            raise ValueError(f"job {jid} returned {rows!r}, not a non-empty list of rows")
         atomic_write_text(self.row_path(jid), json.dumps(rows, indent=1, default=float))
 
     def get(self, jid: str) -> list[dict]:
-        return json.loads(self.row_path(jid).read_text())
-
-    def all_rows(self, jobs=None) -> list[dict]:
-        """Rows of every finished job, or of the finished ones among ``jobs`` (ids)."""
-        rows = []
-        if jobs is None:
-            paths = sorted(self.rows_dir.glob("*.json"))
-        else:
-            paths = [self.row_path(j) for j in jobs if self.done(j)]
-        for path in paths:
-            rows.extend(json.loads(path.read_text()))
+        """The rows of job ``jid``; StoreError (one line naming the file) unless its row
+        file exists and holds a non-empty JSON list of rows."""
+        path = self.row_path(jid)
+        rel = path.relative_to(self.root)
+        try:
+            rows = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise StoreError(f"{rel} is missing") from None
+        except json.JSONDecodeError as err:
+            raise StoreError(f"{rel} is not valid JSON ({err.msg}: line {err.lineno} "
+                             f"column {err.colno})") from None
+        except (OSError, UnicodeDecodeError) as err:
+            raise StoreError(f"{rel} cannot be read ({err})") from None
+        if not isinstance(rows, list):
+            raise StoreError(f"{rel} holds a JSON {type(rows).__name__}, not a list of rows")
+        if not rows:
+            raise StoreError(f"{rel} holds no rows")
+        if not all(isinstance(row, dict) for row in rows):
+            raise StoreError(f"{rel} holds an entry that is not a row")
         return rows
 
-    def collect(self, jobs=None) -> list[dict]:
-        """Write results.json and results.csv from the finished rows (of ``jobs`` if
-        given: a directory may also hold rows of other configurations); return them."""
+    def check(self, jid: str) -> str | None:
+        """None if job ``jid`` finished and everything it wrote is intact: its row file
+        holds rows and every file they name reads back (EXRs and PNGs are decoded).
+        Otherwise why not, one line naming the file ("rows/<id>.json is missing" for a
+        job never run)."""
+        try:
+            rows = self.get(jid)
+        except StoreError as err:
+            return str(err)
+        for rel in files_of(rows):
+            try:
+                images.check_readable(self.root / rel)
+            except images.ImageError as err:
+                return f"{rel} {err.problem}"
+        return None
+
+    def done(self, jid: str) -> bool:
+        """Whether job ``jid`` finished with everything it wrote intact (see ``check``)."""
+        return self.check(jid) is None
+
+    def all_rows(self, jobs) -> list[dict]:
+        """Rows of the finished jobs among ``jobs`` (ids). Their files are not read again:
+        the runner has just verified them."""
+        rows = []
+        for jid in jobs:
+            if self.row_path(jid).is_file():
+                rows.extend(self.get(jid))
+        return rows
+
+    def collect(self, jobs) -> list[dict]:
+        """Write results.json and results.csv from the finished rows of ``jobs`` (ids: a
+        directory may also hold rows of other configurations); return them."""
         rows = self.all_rows(jobs)
         atomic_write_text(self.root / "results.json", json.dumps(rows, indent=1, default=float))
         fields: list[str] = []
