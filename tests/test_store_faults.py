@@ -217,3 +217,35 @@ def test_jobs_name_every_file_they_write(tmp_path, job, colour):
     rows = job(variant=name, out_dir=tmp_path)
     written = {str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file()}
     assert set(store.files_of(rows)) == written
+
+
+def test_a_truncated_reference_is_recomputed(study, template, variant, capfd):
+    jid, rows = sobol_render(study)
+    (reference,) = (study / "references").glob("*.exr")
+    reference.write_bytes(reference.read_bytes()[:300])
+    (study / "rows" / f"{jid}.json").unlink()       # a job that needs the reference
+    counts, err = rerun(study, variant, capfd)
+    assert counts["ran"] == 1
+    assert len(err) == 1 and err[0].startswith(
+        f"lowdisc: recomputing a reference: {reference} is not a readable EXR"), err
+    again = store.ResultStore(study).get(jid)
+    assert again[0]["rmse_paper_reference"] == rows[0]["rmse_paper_reference"]
+    assert (images.read_exr(reference) == images.read_exr(template / "references" /
+                                                          reference.name)).all()
+
+
+def test_a_damaged_light_reference_is_recomputed(tmp_path, capfd):
+    from lowdisc import variants
+    from lowdisc.study import lights
+    try:
+        variants.set_variant(variants.in_colour(jit_variant("rgb"), "rgb"))
+    except variants.VariantError as err:
+        pytest.skip(str(err))
+    ref, _ = lights.reference("cornell_box", 4, tmp_path, spp=2)
+    (path,) = (tmp_path / "references").glob("*.exr")
+    path.write_bytes(b"not an EXR")
+    capfd.readouterr()
+    again, _ = lights.reference("cornell_box", 4, tmp_path, spp=2)
+    err = capfd.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith(f"lowdisc: recomputing a reference: {path} "), err
+    assert (again == ref).all() and (images.read_exr(path) == ref).all()

@@ -64,12 +64,12 @@ def reference(scene: str, size: int, out_dir: Path,
     # is another image
     path = (Path(out_dir) / "references" /
             f"{scene}-{size}-{mi.variant()}-hidden-independent{spp}.exr")
-    if not path.is_file():
-        from .rendering import timed_render
+    from .rendering import cached_reference, timed_render
+
+    def render():
         loaded = load_light_scene(scene, spec("independent"), spp, size, "area")
-        image, _ = timed_render(loaded, REFERENCE_SEED)
-        images.write_exr(path, image)
-    return (images.read_exr(path).astype(np.float64),
+        return timed_render(loaded, REFERENCE_SEED)[0]
+    return (cached_reference(path, render),
             f"independent, {spp} spp, area sampling (light itself hidden)")
 
 

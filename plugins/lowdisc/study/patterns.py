@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import images, references
+from .. import references
 from .specs import SamplerSpec
 
 PAPER_REFERENCE_SPP = 256
@@ -40,14 +40,13 @@ def paper_reference(pattern: str, size: int, out_dir: Path) -> np.ndarray:
     import mitsuba as mi
     path = (Path(out_dir) / "references" /
             f"{pattern}-{size}-{mi.variant()}-stratified{PAPER_REFERENCE_SPP}.exr")
-    if path.is_file():
-        return images.read_exr(path).astype(np.float64)
     from .specs import spec
-    from .rendering import timed_render
-    scene = load_pattern_scene(pattern, spec("stratified"), PAPER_REFERENCE_SPP, size)
-    image, _ = timed_render(scene, PAPER_REFERENCE_SEED)
-    images.write_exr(path, image)
-    return images.read_exr(path).astype(np.float64)
+    from .rendering import cached_reference, timed_render
+
+    def render():
+        scene = load_pattern_scene(pattern, spec("stratified"), PAPER_REFERENCE_SPP, size)
+        return timed_render(scene, PAPER_REFERENCE_SEED)[0]
+    return cached_reference(path, render)
 
 
 def render_job(pattern: str, spec: SamplerSpec, spp: int, *, seeds, repeats: int, size: int,

@@ -4,11 +4,13 @@ Shared by every rendering part of the study. A configuration is rendered once to
 (this traces the Python plugins and compiles the kernel, or loads it from Dr.Jit's
 cache), then once per seed, timed, and again with throw-away seeds until ``repeats``
 timings exist; the time reported is their median. Each seed's image is written as EXR
-and scored (RMSE) against every reference given.
+and scored (RMSE) against every reference given. References that take a render are
+cached as EXR in the study directory (``cached_reference``).
 """
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -27,6 +29,21 @@ def timed_render(scene, seed: int):
     dr.eval(image)
     dr.sync_thread()
     return image, time.perf_counter() - start
+
+
+def cached_reference(path: Path, render) -> np.ndarray:
+    """The reference image cached at ``path`` (float64); ``render()`` makes it (an image
+    to write there) when the file is missing, or unreadable, e.g. cut short by a killed
+    run: it is rebuilt, saying so in one line, rather than crashing every job that needs
+    it."""
+    path = Path(path)
+    if path.exists():
+        try:
+            return images.read_exr(path).astype(np.float64)
+        except images.ImageError as err:
+            print(f"lowdisc: recomputing a reference: {err}", file=sys.stderr)
+    images.write_exr(path, render())
+    return images.read_exr(path).astype(np.float64)
 
 
 def render_and_score(load, references: dict, *, seeds, repeats: int, out_dir: Path | None,
