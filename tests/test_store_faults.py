@@ -7,8 +7,13 @@ per module) so that each fault costs only the rerun of the job it breaks.
 
 import json
 import os
+import re
 import shutil
+import signal
 import stat
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -249,3 +254,80 @@ def test_a_damaged_light_reference_is_recomputed(tmp_path, capfd):
     err = capfd.readouterr().err.splitlines()
     assert len(err) == 1 and err[0].startswith(f"lowdisc: recomputing a reference: {path} "), err
     assert (again == ref).all() and (images.read_exr(path) == ref).all()
+
+
+def _file(path, age_s=0.0):
+    """A file at ``path`` last written ``age_s`` seconds ago."""
+    path.write_text("half")
+    t = time.time() - age_s
+    os.utime(path, (t, t))
+    return path
+
+
+def test_stale_temporaries_are_removed_and_live_ones_kept(study, variant, capfd):
+    stale = [_file(study / "rows" / ".x.json.abcd1234.part", 3600),
+             _file(study / "images" / ".y.exr.0123abcd.part", 3600),
+             _file(study / ".results.json.k3j_9xzq.part", 3600)]
+    live = _file(study / "rows" / ".z.json.5678abcd.part")     # another study's write
+    others = [_file(study / "rows" / "notes.part", 3600),       # not our temporaries
+              _file(study / "images" / ".keep.part", 3600)]
+    counts, err = rerun(study, variant, capfd)
+    assert counts["ran"] == 0
+    assert not any(p.exists() for p in stale)
+    assert live.exists() and all(p.exists() for p in others)
+    assert len(err) == 1 and err[0].startswith(
+        "lowdisc: removed 3 temporary file(s) left by an interrupted run: "), err
+
+
+def _cli_study(out, variant, samplers):
+    return ["study", "--parts", "patterns", "--scenes", "zoneplate", "--samplers", samplers,
+            "--size", "16", "--spp", "4", "--seeds", "1", "--repeats", "1",
+            "--variant", variant, "--out", str(out), "--quiet"]
+
+
+def _start(args):
+    import lowdisc
+    env = {**os.environ, "PYTHONPATH": str(Path(lowdisc.__file__).parents[1])}
+    return subprocess.Popen([sys.executable, "-m", "lowdisc.cli", *args], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _resume(args, capsys):
+    from lowdisc import cli
+    capsys.readouterr()
+    assert cli.main(args) == 0
+    out = capsys.readouterr()
+    ran, kept = re.search(r"(\d+) jobs run, (\d+) kept from before", out.out).groups()
+    return int(ran), int(kept), out.err
+
+
+def test_a_killed_study_resumes_and_its_temporaries_go(tmp_path, variant, capsys,
+                                                       monkeypatch):
+    args = _cli_study(tmp_path, variant, "sobol,independent,halton,gfsr")   # 8 jobs
+    proc = _start(args)
+    deadline = time.time() + 120
+    while len(list((tmp_path / "rows").glob("*.json"))) < 2 and proc.poll() is None:
+        assert time.time() < deadline, "the study wrote no rows in 120 s"
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate()
+    kept = [p.stem for p in (tmp_path / "rows").glob("*.json")]
+    assert 2 <= len(kept) < 8, "the kill came after the study had finished"
+    st = store.ResultStore(tmp_path)
+    assert all(st.check(jid) is None for jid in kept)       # nothing half-written
+    monkeypatch.setattr(store, "STALE_TEMP_S", 0, raising=False)   # the kill left them
+    ran, skipped, err = _resume(args, capsys)
+    assert skipped == len(kept) and ran + skipped == 8, err
+    assert not list(tmp_path.rglob("*.part"))
+    assert len(json.loads((tmp_path / "results.json").read_text())) == 8
+
+
+def test_two_studies_into_one_folder_at_once(tmp_path, variant, capsys):
+    args = _cli_study(tmp_path, variant, "sobol,independent")       # 4 jobs
+    procs = [_start(args), _start(args)]
+    for proc in procs:
+        out, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0 and err == "", err
+    assert not list(tmp_path.rglob("*.part"))
+    ran, skipped, err = _resume(args, capsys)
+    assert (ran, skipped, err) == (0, 4, "")

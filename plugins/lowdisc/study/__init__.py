@@ -9,6 +9,7 @@ writes the report. Each part lives in its own module: ``patterns`` (the 2D study
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from .specs import StudyConfig, spec
@@ -135,6 +136,11 @@ def run_study(config: StudyConfig, out_dir: Path, variant: str | None = None,
     out_dir = Path(out_dir)
     store = ResultStore(out_dir)
     store.check_writable()
+    removed = [str(p.relative_to(out_dir)) for p in store.remove_stale_temporaries()]
+    if removed:
+        shown = ", ".join(removed[:3]) + (f" and {len(removed) - 3} more" if removed[3:] else "")
+        print(f"lowdisc: removed {len(removed)} temporary file(s) left by an interrupted run: "
+              f"{shown}", file=sys.stderr)
     chosen = {colour: variants.in_colour(variant, colour) for colour in ("mono", "rgb")}
     scalar = [v for v in chosen.values() if v.startswith("scalar")]
     if scalar:

@@ -10,6 +10,13 @@ when its row file holds a non-empty JSON list of rows and every file the rows na
 (``check``). Anything else (a row replaced or cut short, an image deleted or truncated)
 makes the runner redo the job and say why in one line. ``collect`` gathers the rows into
 ``results.json`` and ``results.csv`` for plotting and the report.
+
+A run that is killed can leave the temporary file of the write it was doing
+(``.<name>.<8 characters>.part``, ``atomic.TEMP_NAME``). A run removes such files at its
+start, but only those untouched for ``STALE_TEMP_S`` seconds: two studies may write into
+one folder at once, and the other one's temporary files are in use. A temporary file lives
+for the seconds one write takes, so age tells a live write from a dead one without a lock
+file (which a killed run would leave behind too, and which would need the same test).
 """
 
 from __future__ import annotations
@@ -17,15 +24,21 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
+import time
 from pathlib import Path
 
-from .. import images
+from .. import atomic, images
 from ..atomic import write_text as atomic_write_text
 
 # Row keys that name files the row's job wrote, relative to the study directory (a value
 # is one path, a list of paths, or None). A kept job is verified by reading them back, so
 # a job that writes a file must name it under one of these keys.
 FILE_KEYS = ("image", "figure", "count_map", "files")
+
+
+# Age (seconds since last written) past which a temporary file is taken as left by a killed
+# run; far longer than any one write takes.
+STALE_TEMP_S = 600
 
 
 class StoreError(ValueError):
@@ -69,6 +82,24 @@ class ResultStore:
         except OSError as err:
             raise OSError(f"output directory {self.root} is not writable: "
                           f"{err.strerror or err}") from None
+
+    def remove_stale_temporaries(self, older_than_s: float | None = None) -> list[Path]:
+        """Remove temporary files of atomic writes that killed runs left in the study
+        directory and its folders (one level down: rows/, images/, references/, ...),
+        untouched for ``older_than_s`` seconds (default ``STALE_TEMP_S``); return them."""
+        age = STALE_TEMP_S if older_than_s is None else older_than_s
+        limit = time.time() - age
+        removed = []
+        for path in sorted([*self.root.glob(".*.part"), *self.root.glob("*/.*.part")]):
+            if not atomic.TEMP_NAME.match(path.name):
+                continue
+            try:
+                if path.is_file() and path.stat().st_mtime < limit:
+                    path.unlink()
+                    removed.append(path)
+            except FileNotFoundError:   # a study running beside this one removed it first
+                continue
+        return removed
 
     def row_path(self, jid: str) -> Path:
         return self.rows_dir / f"{jid}.json"
