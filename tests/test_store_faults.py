@@ -331,3 +331,16 @@ def test_two_studies_into_one_folder_at_once(tmp_path, variant, capsys):
     assert not list(tmp_path.rglob("*.part"))
     ran, skipped, err = _resume(args, capsys)
     assert (ran, skipped, err) == (0, 4, "")
+
+
+def test_rows_of_another_protocol_are_not_reused(study, template, variant, capfd,
+                                                 monkeypatch):
+    now = getattr(store, "STORE_PROTOCOL", 1)
+    assert {r["protocol"] for r in results(template)} == {now}
+    before = store.job_id(kind="render", scene="zoneplate", sampler="sobol", spp=4)
+    monkeypatch.setattr(store, "STORE_PROTOCOL", now + 1, raising=False)   # new code
+    assert store.job_id(kind="render", scene="zoneplate", sampler="sobol", spp=4) != before
+    counts, err = rerun(study, variant, capfd)
+    assert (counts["ran"], counts["skipped"]) == (4, 0) and err == []
+    rows = results(study)
+    assert len(rows) == len(results(template)) and {r["protocol"] for r in rows} == {now + 1}

@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
+from . import store as result_store
 from .store import ResultStore
 
 
@@ -84,6 +85,7 @@ def run_jobs(jobs: list[Job], store: ResultStore, variant_for: Callable[[str], s
         rows = job.run(variant)
         for row in rows:
             row.setdefault("job", job.id)
+            row["protocol"] = result_store.STORE_PROTOCOL   # which code's results
         store.put(job.id, rows)
         ran += 1
         if bar:

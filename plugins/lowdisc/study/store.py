@@ -8,7 +8,9 @@ rerun verifies what it keeps instead of trusting that a file exists: a job is fi
 when its row file holds a non-empty JSON list of rows and every file the rows name
 (``FILE_KEYS``: the EXRs, figures and arrays the job wrote) reads back completely
 (``check``). Anything else (a row replaced or cut short, an image deleted or truncated)
-makes the runner redo the job and say why in one line. ``collect`` gathers the rows into
+makes the runner redo the job and say why in one line. Job ids hash the job's
+configuration and ``STORE_PROTOCOL``, the version of the code's results: rows of an older
+protocol are never taken as this one's. ``collect`` gathers the rows into
 ``results.json`` and ``results.csv`` for plotting and the report.
 
 A run that is killed can leave the temporary file of the write it was doing
@@ -36,6 +38,13 @@ from ..atomic import write_text as atomic_write_text
 FILE_KEYS = ("image", "figure", "count_map", "files")
 
 
+# What a job's rows mean. It enters every job id (and is recorded in every row), so rows
+# written under another protocol are neither reused nor collected. Bump it with any change
+# to rendering, timing or scoring that changes results (another warm-up or timer, a new
+# error measure, a fixed sampler or reference), so that a rerun in an old study directory
+# renders anew instead of passing old rows off as new. (1: ids without a protocol.)
+STORE_PROTOCOL = 2
+
 # Age (seconds since last written) past which a temporary file is taken as left by a killed
 # run; far longer than any one write takes.
 STALE_TEMP_S = 600
@@ -58,8 +67,9 @@ def files_of(rows: list[dict]) -> list[str]:
 
 
 def job_id(**fields) -> str:
-    """Stable id of a job from its defining fields (order-independent)."""
-    text = json.dumps(fields, sort_keys=True, default=str)
+    """Stable id of a job from its defining fields (order-independent) and the store
+    protocol."""
+    text = json.dumps({**fields, "protocol": STORE_PROTOCOL}, sort_keys=True, default=str)
     digest = hashlib.sha1(text.encode()).hexdigest()[:12]
     head = "-".join(str(fields[k]) for k in sorted(fields) if k in ("kind", "scene", "sampler"))
     return f"{head}-{digest}" if head else digest
