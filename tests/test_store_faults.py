@@ -344,3 +344,16 @@ def test_rows_of_another_protocol_are_not_reused(study, template, variant, capfd
     assert (counts["ran"], counts["skipped"]) == (4, 0) and err == []
     rows = results(study)
     assert len(rows) == len(results(template)) and {r["protocol"] for r in rows} == {now + 1}
+
+
+def test_renders_in_another_variant_keep_their_own_images(tmp_path, variant):
+    """A study rerun on another backend (llvm, then cuda) into the same folder must not
+    overwrite the images the first run's rows point at."""
+    from conftest import use_variant
+    from lowdisc.study import patterns
+    from lowdisc.study.specs import spec
+    use_variant(variant)
+    files = [patterns.render_job("zoneplate", spec("sobol"), 4, seeds=(0,), repeats=1,
+                                 size=8, variant=name, out_dir=tmp_path)[0]["image"]
+             for name in (variant, "cuda_ad_mono")]
+    assert len(set(files)) == 2 and all((tmp_path / f).is_file() for f in files)

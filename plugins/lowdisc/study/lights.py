@@ -80,7 +80,7 @@ def render_job(scene: str, spec: SamplerSpec, spp: int, strategy: str, *, seeds,
     ref, ref_kind = reference(scene, size, out_dir, reference_spp)
     rows = render_and_score(lambda: load_light_scene(scene, spec, spp, size, strategy),
                             {"rmse": ref}, seeds=seeds, repeats=repeats, out_dir=out_dir,
-                            name=f"{scene}-{size}-{strategy}-{spec.label}-{spp}spp")
+                            name=f"{scene}-{size}-{variant}-{strategy}-{spec.label}-{spp}spp")
     for row in rows:
         row.update({"part": "lights", "scene": scene, "light_sampling": strategy,
                     "sampler": spec.label, "type": spec.type, "scramble": spec.scramble,

@@ -59,7 +59,7 @@ def render_job(pattern: str, spec: SamplerSpec, spp: int, *, seeds, repeats: int
     rows = render_and_score(
         lambda: load_pattern_scene(pattern, spec, spp, size), references, seeds=seeds,
         repeats=repeats, out_dir=out_dir,
-        name=f"{pattern}-{size}-{spec.label}-{spp}spp")
+        name=f"{pattern}-{size}-{variant}-{spec.label}-{spp}spp")
     for row in rows:
         row.update({"part": "patterns", "pattern": pattern, "sampler": spec.label,
                     "type": spec.type, "scramble": spec.scramble, "group": spec.group,

@@ -122,7 +122,7 @@ def adaptive_job(scene: str, spec: SamplerSpec, *, size: int, uniform_spp, targe
                    "mean_error_se": float(err.std(ddof=1) / np.sqrt(err.size)),
                    "rounds": len(res.rounds), "replicates": replicates}
             if mode == "adaptive" and seed == seeds[0] and target == min(targets):
-                name = f"{scene}-{spec.label}-target{target}"
+                name = f"{scene}-{size}-{variant}-{spec.label}-target{target}"
                 with atomic.replacing(Path(out_dir) / "plots" / f"counts-{name}.npy") as tmp:
                     with open(tmp, "wb") as f:  # a file object: np.save would add ".npy"
                         np.save(f, res.counts)

@@ -49,7 +49,10 @@ def cached_reference(path: Path, render) -> np.ndarray:
 def render_and_score(load, references: dict, *, seeds, repeats: int, out_dir: Path | None,
                      name: str) -> list[dict]:
     """Rows (one per seed) with time_s, time_median_s, warmup_s, compile_s, spp_rendered,
-    seed, nan_pixels, image (relative EXR path) and one RMSE per reference name."""
+    seed, nan_pixels, image (relative EXR path) and one RMSE per reference name. ``name``
+    (the EXR's file name, before the seed) must tell apart every configuration that may
+    share the directory, variant included: a job that overwrote another's image would
+    leave that job's rows pointing at pixels they were not computed from."""
     scene = load()
     rendered = scene.sensors()[0].sampler().sample_count()
     _, warm = timed_render(scene, 10_000 + int(seeds[0]))
