@@ -4,7 +4,8 @@ EXR keeps the rendered float32 values exactly (ZIP compression, lossless) with a
 ``Y`` channel for grey images and ``R``, ``G``, ``B`` for colour. PNG previews are tone
 mapped for viewing only; error maps show signed error on a diverging scale. Writes are
 atomic (``lowdisc.atomic``: a temporary file renamed into place), so an interrupted study
-never leaves a half-written image behind.
+never leaves a half-written image behind. Reads fail with ``ImageError``, one line naming
+the file (missing, truncated, corrupt), which is how the study finds damaged outputs.
 """
 
 from __future__ import annotations
@@ -96,8 +97,8 @@ def read_exr(path) -> np.ndarray:
             # OpenEXR's reason, the line it prints starting with the file name, says more
             said = [line[len(f"{path}: "):] for line in captured().splitlines()
                     if line.startswith(f"{path}: ")]
-            raise ImageError(path, f"is not a readable EXR ({said[-1] if said else err})") \
-                from None
+            reason = said[-1] if said else str(err).replace(f" '{path}'", "")
+            raise ImageError(path, f"is not a readable EXR ({reason})") from None
         text = captured()
     if text:        # what a successful read printed is not ours to swallow
         sys.stderr.write(text)
