@@ -105,6 +105,11 @@ def test_outputs_follow_the_umask(tmp_path, umask):
     assert not list(tmp_path.rglob("*.part"))
 
 
+def test_a_whole_study_follows_the_umask(template):
+    modes = {str(p.relative_to(template)): _mode(p) for p in template.rglob("*") if p.is_file()}
+    assert len(modes) > 10 and set(modes.values()) == {0o666 & ~UMASK}, modes
+
+
 def test_figures_are_written_atomically_and_follow_the_umask(tmp_path):
     import matplotlib
     matplotlib.use("Agg")

@@ -30,6 +30,8 @@ import time
 from pathlib import Path
 
 from .. import atomic, images
+# re-exported: the study's modules (and older callers) write through these names
+from ..atomic import write_bytes as atomic_write_bytes  # noqa: F401
 from ..atomic import write_text as atomic_write_text
 
 # Row keys that name files the row's job wrote, relative to the study directory (a value
