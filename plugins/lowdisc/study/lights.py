@@ -64,12 +64,12 @@ def reference(scene: str, size: int, out_dir: Path,
     # is another image
     path = (Path(out_dir) / "references" /
             f"{scene}-{size}-{mi.variant()}-hidden-independent{spp}.exr")
-    if not path.is_file():
-        from .rendering import timed_render
+    from .rendering import cached_reference, timed_render
+
+    def render():
         loaded = load_light_scene(scene, spec("independent"), spp, size, "area")
-        image, _ = timed_render(loaded, REFERENCE_SEED)
-        images.write_exr(path, image)
-    return (images.read_exr(path).astype(np.float64),
+        return timed_render(loaded, REFERENCE_SEED)[0]
+    return (cached_reference(path, render),
             f"independent, {spp} spp, area sampling (light itself hidden)")
 
 
@@ -80,7 +80,7 @@ def render_job(scene: str, spec: SamplerSpec, spp: int, strategy: str, *, seeds,
     ref, ref_kind = reference(scene, size, out_dir, reference_spp)
     rows = render_and_score(lambda: load_light_scene(scene, spec, spp, size, strategy),
                             {"rmse": ref}, seeds=seeds, repeats=repeats, out_dir=out_dir,
-                            name=f"{scene}-{size}-{strategy}-{spec.label}-{spp}spp")
+                            name=f"{scene}-{size}-{variant}-{strategy}-{spec.label}-{spp}spp")
     for row in rows:
         row.update({"part": "lights", "scene": scene, "light_sampling": strategy,
                     "sampler": spec.label, "type": spec.type, "scramble": spec.scramble,
@@ -140,8 +140,7 @@ def figures_job(*, counts=(256, 1024), variant: str, out_dir: Path) -> list[dict
         fig.suptitle("Arvo's map of the first N points (the paper's Figs. 7-11)", fontsize=10)
         fig.tight_layout()
         path = Path(out_dir) / "plots" / f"sphere-{name}.png"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=100)
+        images.save_figure(fig, path, dpi=100)
         plt.close(fig)
     return rows
 

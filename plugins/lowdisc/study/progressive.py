@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import atomic, images
 from .specs import SamplerSpec
 
 FIG12_ROUNDS = 4
@@ -61,7 +62,8 @@ def fig12_job(labels, *, variant: str, out_dir: Path) -> list[dict]:
                          "points": FIG12_ROUND_SIZE * (r + 1), "variant": variant,
                          "max_stratum_deviation": int(np.abs(counts - (r + 1)).max()),
                          "empty_strata": int((counts == 0).sum()),
-                         "distinct_points": int(distinct)})
+                         "distinct_points": int(distinct),
+                         "figure": "plots/fig12_progressive.png"})
         for t in np.linspace(0, 1, 5):
             ax.axhline(t, color="0.7", lw=0.6)
             ax.axvline(t, color="0.7", lw=0.6)
@@ -74,8 +76,7 @@ def fig12_job(labels, *, variant: str, out_dir: Path) -> list[dict]:
                  "4 x 4 strata", fontsize=9)
     fig.tight_layout()
     path = Path(out_dir) / "plots" / "fig12_progressive.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    images.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return rows
 
@@ -95,7 +96,6 @@ def _load(scene: str, spec: SamplerSpec, size: int):
 def adaptive_job(scene: str, spec: SamplerSpec, *, size: int, uniform_spp, targets,
                  max_spp: int, replicates: int, seeds, variant: str,
                  out_dir: Path) -> list[dict]:
-    from .. import images
     from ..metrics import image_error
     from ..render import render_progressive
     loaded, ref = _load(scene, spec, size)
@@ -122,13 +122,16 @@ def adaptive_job(scene: str, spec: SamplerSpec, *, size: int, uniform_spp, targe
                    "mean_error_se": float(err.std(ddof=1) / np.sqrt(err.size)),
                    "rounds": len(res.rounds), "replicates": replicates}
             if mode == "adaptive" and seed == seeds[0] and target == min(targets):
-                name = f"{scene}-{spec.label}-target{target}"
-                (Path(out_dir) / "plots").mkdir(parents=True, exist_ok=True)
-                np.save(Path(out_dir) / "plots" / f"counts-{name}.npy", res.counts)
+                name = f"{scene}-{size}-{variant}-{spec.label}-target{target}"
+                with atomic.replacing(Path(out_dir) / "plots" / f"counts-{name}.npy") as tmp:
+                    with open(tmp, "wb") as f:  # a file object: np.save would add ".npy"
+                        np.save(f, res.counts)
                 _count_map(Path(out_dir) / "plots" / f"counts-{name}.png", res.counts,
                            f"{scene}, {spec.label}: samples per pixel (target {target})")
                 images.write_exr(Path(out_dir) / "images" / f"adaptive-{name}.exr", res.image)
                 row["count_map"] = f"plots/counts-{name}.png"
+                # named so that a rerun verifies them (store.FILE_KEYS)
+                row["files"] = [f"plots/counts-{name}.npy", f"images/adaptive-{name}.exr"]
             rows.append(row)
     return rows
 
@@ -145,5 +148,5 @@ def _count_map(path: Path, counts: np.ndarray, title: str):
     ax.set_title(title, fontsize=8)
     ax.set_xticks([]), ax.set_yticks([])
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    images.save_figure(fig, path, dpi=100)
     plt.close(fig)

@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import datetime
 import platform
+import sys
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
+from .. import images
 from . import paper
 from .document import Document
 from .store import atomic_write_text
@@ -315,8 +317,7 @@ def _curves(doc, config, rows, out_dir):
                 budgets_tables.append((pattern, list(curves), rows_b))
     fig.tight_layout()
     path = Path(out_dir) / "plots" / "error_vs_time.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    images.save_figure(fig, path, dpi=110)
     plt.close(fig)
     doc.figure("plots/error_vs_time.png", "RMSE against render time, log-log, one curve per "
                f"sampler over spp {min(config.curve_spp)}..{max(config.curve_spp)}.")
@@ -331,7 +332,6 @@ def _curves(doc, config, rows, out_dir):
 
 
 def _image_grid(doc, config, rows, out_dir):
-    from .. import images
     from . import patterns as pattern_part
     pr = [r for r in rows if r["part"] == "patterns" and r.get("image")]
     if not pr:
@@ -348,7 +348,14 @@ def _image_grid(doc, config, rows, out_dir):
         rank = {x: i for i, x in enumerate(config.samplers)}
         for r in sorted((r for r in chosen if r["pattern"] == pattern),
                         key=lambda r: rank.get(r["sampler"], 999)):
-            img = images.read_exr(Path(out_dir) / r["image"])
+            try:
+                img = images.read_exr(Path(out_dir) / r["image"])
+            except images.ImageError as err:
+                # the runner redoes such jobs, so this takes a file lost since: skip it
+                print(f"lowdisc: report: no preview, {r['image']} {err.problem}",
+                      file=sys.stderr)
+                entries.append(f"`{r['sampler']}`: no preview ({r['image']} {err.problem})")
+                continue
             stem = Path(r["image"]).stem
             images.write_png(Path(out_dir) / "previews" / f"{stem}.png", img)
             images.write_error_png(Path(out_dir) / "previews" / f"{stem}-error.png", img, exact,
@@ -434,8 +441,7 @@ def _lights(doc, config, rows, out_dir):
                         f"area sampling at {b['time'] / a['time']:.2f}x the time.")
         fig.tight_layout()
         path = Path(out_dir) / "plots" / "lights_error_vs_time.png"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=100)
+        images.save_figure(fig, path, dpi=100)
         plt.close(fig)
         doc.figure("plots/lights_error_vs_time.png",
                    "Relative RMSE against time per light scene; solid lines solid-angle "
@@ -598,7 +604,8 @@ def _adaptive(doc, config, rows, out_dir):
                 doc.figure(r["count_map"], f"{scene}, {r['sampler']}: samples per pixel, "
                            f"adaptive, target {r['target']}")
         fig.tight_layout()
-        fig.savefig(Path(out_dir) / "plots" / "adaptive_error_vs_time.png", dpi=100)
+        images.save_figure(fig, Path(out_dir) / "plots" / "adaptive_error_vs_time.png",
+                           dpi=100)
         plt.close(fig)
         doc.figure("plots/adaptive_error_vs_time.png", "Error against time, adaptive (solid) "
                    "and uniform progressive (dashed).")

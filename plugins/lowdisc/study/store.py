@@ -1,11 +1,24 @@
 """Results of a study on disk: one JSON file per finished job, written atomically.
 
-A study is a list of jobs with stable ids. A job counts as finished exactly when its row
-file ``rows/<id>.json`` exists: rows are written to a temporary file in the same directory
-and renamed into place (``os.replace`` is atomic on POSIX), so an interrupted study never
-leaves a half-written row that a resumed run would take as finished. Images a job writes
-are written the same way, before the row. ``collect`` gathers the rows into
+A study is a list of jobs with stable ids. A job's rows go to ``rows/<id>.json``, written
+to a temporary file in the same directory and renamed into place (``lowdisc.atomic``), so
+an interrupted study never leaves a half-written row; images a job writes are written the
+same way, before the row. The store is the single truth about what is finished, and a
+rerun verifies what it keeps instead of trusting that a file exists: a job is finished
+when its row file holds a non-empty JSON list of rows and every file the rows name
+(``FILE_KEYS``: the EXRs, figures and arrays the job wrote) reads back completely
+(``check``). Anything else (a row replaced or cut short, an image deleted or truncated)
+makes the runner redo the job and say why in one line. Job ids hash the job's
+configuration and ``STORE_PROTOCOL``, the version of the code's results: rows of an older
+protocol are never taken as this one's. ``collect`` gathers the rows into
 ``results.json`` and ``results.csv`` for plotting and the report.
+
+A run that is killed can leave the temporary file of the write it was doing
+(``.<name>.<8 characters>.part``, ``atomic.TEMP_NAME``). A run removes such files at its
+start, but only those untouched for ``STALE_TEMP_S`` seconds: two studies may write into
+one folder at once, and the other one's temporary files are in use. A temporary file lives
+for the seconds one write takes, so age tells a live write from a dead one without a lock
+file (which a killed run would leave behind too, and which would need the same test).
 """
 
 from __future__ import annotations
@@ -13,37 +26,55 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
-import os
-import tempfile
+import time
 from pathlib import Path
+
+from .. import atomic, images
+# re-exported: the study's modules (and older callers) write through these names
+from ..atomic import write_bytes as atomic_write_bytes  # noqa: F401
+from ..atomic import write_text as atomic_write_text
+
+# Row keys that name files the row's job wrote, relative to the study directory (a value
+# is one path, a list of paths, or None). A kept job is verified by reading them back, so
+# a job that writes a file must name it under one of these keys.
+FILE_KEYS = ("image", "figure", "count_map", "files")
+
+
+# What a job's rows mean. It enters every job id (and is recorded in every row), so rows
+# written under another protocol are neither reused nor collected. Bump it with any change
+# to rendering, timing or scoring that changes results (another warm-up or timer, a new
+# error measure, a fixed sampler or reference), so that a rerun in an old study directory
+# renders anew instead of passing old rows off as new. (1: ids without a protocol.)
+STORE_PROTOCOL = 2
+
+# Age (seconds since last written) past which a temporary file is taken as left by a killed
+# run; far longer than any one write takes.
+STALE_TEMP_S = 600
+
+
+class StoreError(ValueError):
+    """A row file that cannot be used; ``str()`` is one line naming it."""
+
+
+def files_of(rows: list[dict]) -> list[str]:
+    """The files (relative paths, each once, in order) that ``rows`` name."""
+    found: dict[str, None] = {}
+    for row in rows:
+        for key in FILE_KEYS:
+            value = row.get(key)
+            for rel in value if isinstance(value, list) else [value]:
+                if rel:
+                    found[str(rel)] = None
+    return list(found)
 
 
 def job_id(**fields) -> str:
-    """Stable id of a job from its defining fields (order-independent)."""
-    text = json.dumps(fields, sort_keys=True, default=str)
+    """Stable id of a job from its defining fields (order-independent) and the store
+    protocol."""
+    text = json.dumps({**fields, "protocol": STORE_PROTOCOL}, sort_keys=True, default=str)
     digest = hashlib.sha1(text.encode()).hexdigest()[:12]
     head = "-".join(str(fields[k]) for k in sorted(fields) if k in ("kind", "scene", "sampler"))
     return f"{head}-{digest}" if head else digest
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    atomic_write_bytes(path, text.encode())
 
 
 class ResultStore:
@@ -64,33 +95,88 @@ class ResultStore:
             raise OSError(f"output directory {self.root} is not writable: "
                           f"{err.strerror or err}") from None
 
+    def remove_stale_temporaries(self, older_than_s: float | None = None) -> list[Path]:
+        """Remove temporary files of atomic writes that killed runs left in the study
+        directory and its folders (one level down: rows/, images/, references/, ...),
+        untouched for ``older_than_s`` seconds (default ``STALE_TEMP_S``); return them."""
+        age = STALE_TEMP_S if older_than_s is None else older_than_s
+        limit = time.time() - age
+        removed = []
+        for path in sorted([*self.root.glob(".*.part"), *self.root.glob("*/.*.part")]):
+            if not atomic.TEMP_NAME.match(path.name):
+                continue
+            try:
+                if path.is_file() and path.stat().st_mtime < limit:
+                    path.unlink()
+                    removed.append(path)
+            except FileNotFoundError:   # a study running beside this one removed it first
+                continue
+        return removed
+
     def row_path(self, jid: str) -> Path:
         return self.rows_dir / f"{jid}.json"
 
-    def done(self, jid: str) -> bool:
-        return self.row_path(jid).is_file()
-
     def put(self, jid: str, rows: list[dict]) -> None:
         """Record a finished job (a job may produce several rows, e.g. one per seed)."""
+        if not (isinstance(rows, list) and rows and all(isinstance(r, dict) for r in rows)):
+            # a row file without rows would read as broken, and the job be redone forever
+            raise ValueError(f"job {jid} returned {rows!r}, not a non-empty list of rows")
         atomic_write_text(self.row_path(jid), json.dumps(rows, indent=1, default=float))
 
     def get(self, jid: str) -> list[dict]:
-        return json.loads(self.row_path(jid).read_text())
-
-    def all_rows(self, jobs=None) -> list[dict]:
-        """Rows of every finished job, or of the finished ones among ``jobs`` (ids)."""
-        rows = []
-        if jobs is None:
-            paths = sorted(self.rows_dir.glob("*.json"))
-        else:
-            paths = [self.row_path(j) for j in jobs if self.done(j)]
-        for path in paths:
-            rows.extend(json.loads(path.read_text()))
+        """The rows of job ``jid``; StoreError (one line naming the file) unless its row
+        file exists and holds a non-empty JSON list of rows."""
+        path = self.row_path(jid)
+        rel = path.relative_to(self.root)
+        try:
+            rows = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise StoreError(f"{rel} is missing") from None
+        except json.JSONDecodeError as err:
+            raise StoreError(f"{rel} is not valid JSON ({err.msg}: line {err.lineno} "
+                             f"column {err.colno})") from None
+        except (OSError, UnicodeDecodeError) as err:
+            raise StoreError(f"{rel} cannot be read ({err})") from None
+        if not isinstance(rows, list):
+            raise StoreError(f"{rel} holds a JSON {type(rows).__name__}, not a list of rows")
+        if not rows:
+            raise StoreError(f"{rel} holds no rows")
+        if not all(isinstance(row, dict) for row in rows):
+            raise StoreError(f"{rel} holds an entry that is not a row")
         return rows
 
-    def collect(self, jobs=None) -> list[dict]:
-        """Write results.json and results.csv from the finished rows (of ``jobs`` if
-        given: a directory may also hold rows of other configurations); return them."""
+    def check(self, jid: str) -> str | None:
+        """None if job ``jid`` finished and everything it wrote is intact: its row file
+        holds rows and every file they name reads back (EXRs and PNGs are decoded).
+        Otherwise why not, one line naming the file ("rows/<id>.json is missing" for a
+        job never run)."""
+        try:
+            rows = self.get(jid)
+        except StoreError as err:
+            return str(err)
+        for rel in files_of(rows):
+            try:
+                images.check_readable(self.root / rel)
+            except images.ImageError as err:
+                return f"{rel} {err.problem}"
+        return None
+
+    def done(self, jid: str) -> bool:
+        """Whether job ``jid`` finished with everything it wrote intact (see ``check``)."""
+        return self.check(jid) is None
+
+    def all_rows(self, jobs) -> list[dict]:
+        """Rows of the finished jobs among ``jobs`` (ids). Their files are not read again:
+        the runner has just verified them."""
+        rows = []
+        for jid in jobs:
+            if self.row_path(jid).is_file():
+                rows.extend(self.get(jid))
+        return rows
+
+    def collect(self, jobs) -> list[dict]:
+        """Write results.json and results.csv from the finished rows of ``jobs`` (ids: a
+        directory may also hold rows of other configurations); return them."""
         rows = self.all_rows(jobs)
         atomic_write_text(self.root / "results.json", json.dumps(rows, indent=1, default=float))
         fields: list[str] = []
