@@ -199,3 +199,20 @@ def test_jit_advance_is_refused_with_the_reason(kind):
     with pytest.raises(RuntimeError) as err:
         s.advance()
     assert any("render_passes" in m for m in exception_messages(err.value))
+
+
+def test_scalar_sampler_states_its_cost_once_before_the_first_render(monkeypatch):
+    """A Python sampler in a scalar variant costs ~1 ms a sample dimension: it says so,
+    with the fix, once per process, at the first seed (before any sample is drawn)."""
+    use_variant("scalar_rgb")
+    warnings = []
+    real_log = mi.Log
+    monkeypatch.setattr(mi, "Log", lambda level, msg: warnings.append(msg)
+                        if level == mi.LogLevel.Warn else real_log(level, msg))
+    monkeypatch.setattr(samplers, "_scalar_warned", False)
+    s = load("sobol", sample_count=4)
+    s.seed(0)
+    s.seed(1)
+    load("halton", sample_count=4).seed(0)
+    cost = [w for w in warnings if "scalar variants call Python for every sample" in w]
+    assert len(cost) == 1 and "libllvm19" in cost[0] and "sobol" in cost[0], warnings

@@ -22,7 +22,7 @@ def test_automatic_prefers_cuda_then_llvm_then_scalar(monkeypatch):
     monkeypatch.setattr(variants, "llvm_version", lambda: (19, 1, 7))
     assert variants.choose_variant(None, "rgb") == "llvm_ad_rgb"
     monkeypatch.setattr(variants, "llvm_version", lambda: (15, 0, 6))
-    with pytest.warns(RuntimeWarning, match="falling back"):
+    with pytest.warns(RuntimeWarning, match="falling back(.|\n)*1 ms per sample dimension"):
         assert variants.choose_variant(None, "mono") == "scalar_rgb"
     monkeypatch.setattr(variants, "cuda_works", lambda: True)
     # cuda_ad_* exists in the wheel; checking it needs a working device, which we faked.

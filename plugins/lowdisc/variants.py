@@ -88,8 +88,10 @@ def choose_variant(requested: str | None = None, colour: str = "rgb") -> str:
     found = "none" if version is None else ".".join(map(str, version))
     name = _scalar_name(colour)
     warnings.warn(f"no CUDA device and no libLLVM >= {MIN_LLVM[0]} (found: {found}); falling back "
-                  f"to the slow {name} variant. For the JIT variants: {LLVM_FIX}", RuntimeWarning,
-                  stacklevel=2)
+                  f"to the slow {name} variant, where lowdisc's Python samplers cost about 1 ms "
+                  f"per sample dimension (a 16x16 image at 16 spp takes about half a minute, "
+                  f"against milliseconds in a JIT variant). For the JIT variants: {LLVM_FIX}",
+                  RuntimeWarning, stacklevel=2)
     return check_variant(name)
 
 

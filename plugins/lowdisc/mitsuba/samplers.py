@@ -251,6 +251,7 @@ def make_sampler_class(name: str):
                 self._dim = dr.opaque(mi.UInt32, 0)
                 self._static_dim = 0
             else:
+                _warn_scalar_cost(name)
                 # A pixel re-seeded after only some of its samples means Mitsuba is
                 # rendering in passes: each pass would restart the pixel's sequence (a
                 # point set would sample only a strip of the pixel). Refuse, as in JIT.
@@ -386,6 +387,27 @@ def make_sampler_class(name: str):
 
     LowdiscSampler.__name__ = LowdiscSampler.__qualname__ = f"{name.capitalize()}Sampler"
     return LowdiscSampler
+
+
+SCALAR_COST_MESSAGE = (
+    "lowdisc {name} sampler in {variant}: scalar variants call Python for every sample, "
+    "about 0.5-1 ms per next_1d/next_2d on a 2-core machine against 0.3 us for "
+    "independent (experiments/bench_scalar_sampler.py), so an image of P pixels at N spp "
+    "drawing D dimensions takes about P x N x D ms (16x16 at 16 spp, 8 dimensions: about "
+    "half a minute). For anything larger render in an llvm_ad_* variant (it needs libLLVM "
+    ">= 19: apt-get install -y libllvm19) or cuda_ad_*, where the sampler is compiled into "
+    "the kernel at no extra cost.")
+_scalar_warned = False
+
+
+def _warn_scalar_cost(name: str) -> None:
+    """Say once per process, before the first scalar render, what a Python sampler costs."""
+    global _scalar_warned
+    if _scalar_warned:
+        return
+    _scalar_warned = True
+    import mitsuba as mi
+    mi.Log(mi.LogLevel.Warn, SCALAR_COST_MESSAGE.format(name=name, variant=mi.variant()))
 
 
 _REGISTERED: dict[str, dict[str, type]] = {}
