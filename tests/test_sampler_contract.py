@@ -216,3 +216,16 @@ def test_scalar_sampler_states_its_cost_once_before_the_first_render(monkeypatch
     load("halton", sample_count=4).seed(0)
     cost = [w for w in warnings if "scalar variants call Python for every sample" in w]
     assert len(cost) == 1 and "libllvm19" in cost[0] and "sobol" in cost[0], warnings
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("kind", TYPES)
+def test_sampler_seed_and_render_seed_are_independent(variant, kind):
+    """The sampler's ``seed`` property and the render's seed are hashed apart: swapping
+    them gives another randomisation, not the same one (they used to add)."""
+    use_variant(variant)
+    a = pixel_samples(load(kind, sample_count=16, seed=1), seed=0)
+    b = pixel_samples(load(kind, sample_count=16, seed=0), seed=1)
+    c = pixel_samples(load(kind, sample_count=16, seed=1), seed=0)
+    np.testing.assert_array_equal(a, c)
+    assert not np.any(np.all(a == b, axis=1)), (a, b)

@@ -24,10 +24,12 @@ How Mitsuba calls a sampler (measured on 3.9.1, see ../shared/DESIGN.md):
 
 Every call to ``next_1d``/``next_2d`` consumes one dimension *pair*; ``next_1d`` returns
 the first coordinate of its pair. Pair 0 is therefore the position in the pixel (Mitsuba's
-first call). The pixel key is a hash of (seed + base seed, pixel), so the same seed gives a
-bit-identical image and different seeds give independent randomisations. The seed and the
-dimension counter are opaque JIT variables: renders that differ only in seed reuse the
-compiled kernel.
+first call). The pixel key is a hash of (render seed, the sampler's ``seed`` property,
+pixel): the same seeds give a bit-identical image, and any other pair of seeds an
+independent randomisation (the two seeds are hashed apart, not added: sampler seed 1 with
+render seed 0 is not sampler seed 0 with render seed 1). The seeds and the dimension
+counter are opaque JIT variables: renders that differ only in seeds reuse the compiled
+kernel.
 """
 
 from __future__ import annotations
@@ -219,10 +221,10 @@ def make_sampler_class(name: str):
             if not jit:
                 raise RuntimeError(f"{name} sampler: seed_lanes needs a JIT variant")
             self._base_call("seed", 0, dr.width(pixel))
-            s = mi.UInt32(seed) + self.config["base_seed"]
             self._pixel = mi.UInt32(pixel)
             self._pixels = int(pixels)
-            self._pixel_key = hashing.hash_words(s, self._pixel)
+            self._pixel_key = hashing.hash_words(
+                mi.UInt32(seed), dr.opaque(mi.UInt32, self.config["base_seed"]), self._pixel)
             self._index = mi.UInt32(index)
             self._dim = dr.opaque(mi.UInt32, 0)
             self._static_dim = 0
@@ -241,11 +243,13 @@ def make_sampler_class(name: str):
                     pixel = lane >> int(math.log2(spp))
                 else:
                     pixel = lane // spp
-                s = mi.UInt32(seed) + base
+                s = mi.UInt32(seed)
                 dr.make_opaque(s)
                 self._pixel = pixel
                 self._pixels = max(1, -(-size // spp))
-                self._pixel_key = hashing.hash_words(s, pixel)
+                # render seed and sampler seed are hashed apart, never added (seed 1 of
+                # render 0 is not seed 0 of render 1); both opaque, so no recompilation
+                self._pixel_key = hashing.hash_words(s, dr.opaque(mi.UInt32, base), pixel)
                 offset = dr.opaque(mi.UInt32, self.sample_offset)
                 self._index = lane - pixel * spp + offset
                 self._dim = dr.opaque(mi.UInt32, 0)
@@ -263,7 +267,7 @@ def make_sampler_class(name: str):
                 # the pixel's number (the block of the global sequence in unrandomised mode).
                 self._pixel = hashing.word(int(seed))
                 self._pixels = 1
-                self._pixel_key = hashing.hash_words(int(seed) + base)
+                self._pixel_key = hashing.hash_words(int(seed), base)
                 self._index = hashing.word(self.sample_offset)
                 self._dim = 0
 
