@@ -10,8 +10,10 @@ trinomial x^p + x^q + 1 by which we name it: ``trinomial=(p, q)``. A polynomial 
 reciprocal are primitive together, so when x^p + x^q + 1 is primitive the bits form an
 m-sequence of period 2^p - 1. Word i holds in bit j (j = 0 the most significant) the bit
 b_{i + d j}: every bit column is the same m-sequence delayed by d (Lewis and Payne ask for
-d > 100 p; the default is ``100 p + 1``). The columns inherit the recurrence, so the words
-obey u_i = u_{i-p} XOR u_{i-q}, and u_i 2^-32 is the fraction.
+d > 100 p; the default is ``100 p + 1``). The m-sequence has period 2^p - 1, so delays
+repeat modulo it: a given ``delay`` must lie in 1..2^p - 2 (a large one costs a jump-ahead
+to each column's start, not the p + 31 d bits before it). The columns inherit the
+recurrence, so the words obey u_i = u_{i-p} XOR u_{i-q}, and u_i 2^-32 is the fraction.
 
 Initial bits: b_0..b_{p-1} are the bits of mix32(1), mix32(2), ... (``hashing``), most
 significant first. Any nonzero fill gives a shift of the same m-sequence; a pseudo-random
@@ -283,6 +285,14 @@ def _params(trinomial, delay) -> tuple[int, int, int]:
         raise ValueError(f"delay {d} repeats a bit column: {clash} * delay is a multiple of the "
                          f"period 2^{p} - 1; choose a delay with k * delay not divisible by "
                          f"{period} for k = 1..{BITS - 1}")
+    if delay is not None and d >= period:
+        # b has period 2^p - 1, so delays d and d mod (2^p - 1) give the same words: a
+        # larger delay only repeats a smaller one. (The default 100 p + 1 exceeds the
+        # period for p <= 9, where it stands for (100 p + 1) mod (2^p - 1).)
+        raise ValueError(f"delay must be an integer in 1..2^{p} - 2 for trinomial ({p}, {q}): "
+                         f"the bit columns repeat with the period 2^{p} - 1 of its "
+                         f"m-sequence, so a larger delay only repeats a smaller one "
+                         f"(default 100 p + 1 = {default_delay(p)}); got {d}")
     return p, q, d
 
 
@@ -325,11 +335,36 @@ def _m_sequence(n: int, p: int, q: int) -> np.ndarray:
     return buf[:n]
 
 
+# Up to this many bits, the columns b_{i + d j} are read from the generated m-sequence
+# (p + 31 d bytes, 4 MiB at the default delay of degree 1279); beyond, each column's p
+# bits come from a jump-ahead to bit d j, so any delay below the period costs
+# milliseconds, not p + 31 d bytes (31 TiB at d = 2^40).
+_DIRECT_COLUMN_BITS = 1 << 24
+
+
+def _column_bits(start: int, p: int, q: int) -> np.ndarray:
+    """Bits b_start .. b_{start+p-1} by jump-ahead: b_k = sum_t [x^k mod c]_t b_t (the
+    bit sequence is annihilated by c, like the words in ``_jump_block``)."""
+    c = (1 << p) | (1 << (p - q)) | 1
+    fill = int("".join(str(int(b)) for b in _fill(p)[::-1]), 2)   # bit t = b_t
+    poly = _power_of_x(start, p, q)
+    out = np.empty(p, dtype=np.uint8)
+    for i in range(p):
+        out[i] = (poly & fill).bit_count() & 1
+        poly <<= 1
+        if poly >> p:
+            poly ^= c
+    return out
+
+
 @lru_cache(maxsize=None)
 def _initial_words(p: int, q: int, d: int) -> np.ndarray:
     """u_0 .. u_{p-1} assembled from the bit columns b_{i + d j}."""
-    b = _m_sequence(p + d * (BITS - 1), p, q)
-    columns = b[np.arange(p)[:, None] + d * np.arange(BITS)[None, :]]
+    if p + d * (BITS - 1) <= _DIRECT_COLUMN_BITS:
+        b = _m_sequence(p + d * (BITS - 1), p, q)
+        columns = b[np.arange(p)[:, None] + d * np.arange(BITS)[None, :]]
+    else:
+        columns = np.stack([_column_bits(d * j, p, q) for j in range(BITS)], axis=1)
     packed = np.packbits(columns, axis=1)  # big-endian: column 0 lands in the top bit
     out = np.ascontiguousarray(packed).view(">u4").reshape(p).astype(np.uint32)
     out.setflags(write=False)
