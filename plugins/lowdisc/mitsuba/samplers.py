@@ -33,6 +33,7 @@ compiled kernel.
 from __future__ import annotations
 
 import math
+import numbers
 
 from .. import sequences
 from ..sequences import arrays, hashing
@@ -40,27 +41,81 @@ from ..sequences import arrays, hashing
 SAMPLER_TYPES = ("sobol", "gfsr", "lattice", "hammersley", "halton")
 
 # Family-specific properties: name -> parser of the XML/dict value into the Python value
-# passed to the family's functions.
+# passed to the family's functions. Each parser names the plugin, the parameter and what it
+# accepts; integers follow the package's one rule (hashing.check_int: 3.7, 3.0, True and
+# "3" are refused, never truncated or converted). Ranges that depend on other parameters
+# (a lattice generator coprime with N, a gfsr delay below the trinomial's period) are
+# checked by the family's check_count, whose message _read_properties prefixes with the
+# plugin's name.
+
+_TRINOMIAL_FORM = "two integers 'p,q' (e.g. '98,27')"
 
 
 def _parse_trinomial(value):
     if isinstance(value, str):
         parts = value.replace(",", " ").split()
         if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
-            raise ValueError(f"gfsr: trinomial must be two integers 'p,q' (e.g. '98,27'), "
+            raise ValueError(f"gfsr sampler: trinomial must be {_TRINOMIAL_FORM}, "
                              f"got {value!r}")
         return (int(parts[0]), int(parts[1]))
     try:
-        return tuple(int(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"gfsr: trinomial must be two integers 'p,q' (e.g. '98,27'), "
-                         f"got {value!r}") from None
+        parts = tuple(value)
+    except TypeError:
+        parts = ()
+    if len(parts) != 2:
+        raise ValueError(f"gfsr sampler: trinomial must be {_TRINOMIAL_FORM}, got {value!r}")
+    return tuple(hashing.check_int(v, "gfsr sampler: trinomial entry", 1) for v in parts)
+
+
+def _parse_delay(value):
+    # the upper bound (the period 2^p - 1 of the trinomial) is gfsr.check_count's
+    return hashing.check_int(value, "gfsr sampler: delay", 1,
+                             what=" below the trinomial's period 2^p - 1 (default 100 p + 1)")
+
+
+def _parse_generator(value):
+    # coprimality with N (the sample count, or max_sample_count) is lattice.check_count's
+    return hashing.check_int(value, "lattice sampler: generator", 1,
+                             what=" coprime with the lattice size N")
+
+
+def _parse_criterion(value):
+    choices = sequences.family("lattice").CRITERIA
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"lattice sampler: criterion must be one of "
+                         f"{', '.join(map(repr, choices))}; got {value!r}")
+    return value
 
 
 _FAMILY_PROPERTIES = {
-    "lattice": {"generator": int, "criterion": str},
-    "gfsr": {"trinomial": _parse_trinomial, "delay": int},
+    "lattice": {"generator": _parse_generator, "criterion": _parse_criterion},
+    "gfsr": {"trinomial": _parse_trinomial, "delay": _parse_delay},
 }
+
+# The largest per-pixel set size (sample_count, max_sample_count) each family's
+# check_count accepts, by module constant (a test checks them against check_count).
+_COUNT_LIMITS = {"sobol": ("hashing", "MAX_COUNT"), "halton": ("hashing", "MAX_COUNT"),
+                 "hammersley": ("hammersley", "MAX_COUNT"),
+                 "lattice": ("lattice", "MAX_POINTS"), "gfsr": ("gfsr", "MAX_CAPACITY")}
+
+
+def count_limit(name: str) -> int:
+    """The largest sample_count / max_sample_count sampler ``name`` accepts."""
+    module, attr = _COUNT_LIMITS[name]
+    return int(getattr(hashing if module == "hashing" else sequences.family(module), attr))
+
+
+def _power_text(n: int) -> str:
+    return f" (2^{n.bit_length() - 1})" if n & (n - 1) == 0 else ""
+
+
+def _parse_table_max_mb(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or \
+            not math.isfinite(value) or not value > 0:
+        raise ValueError(f"{name} sampler: table_max_mb must be a finite number > 0 (MiB, "
+                         f"the largest look-up table it may build), got {value!r}")
+    return float(value)
+
 
 MULTIPASS_MESSAGE = (
     "lowdisc {name} sampler: Mitsuba is rendering this image in several passes "
@@ -73,21 +128,30 @@ MULTIPASS_MESSAGE = (
 
 
 def _read_properties(name: str, props) -> dict:
-    """Validated construction parameters of sampler ``name`` from Mitsuba Properties."""
-    family = sequences.family(name)
-    def get(key, default):
-        return props.get(key, default) if key in props else default
+    """Validated construction parameters of sampler ``name`` from Mitsuba Properties.
 
-    count = hashing.check_int(get("sample_count", 4), f"{name} sampler: sample_count", 1)
+    Every error names the plugin, the parameter and what it accepts. Values are read
+    untyped (Properties holds what the dict or XML gave: an XML ``<float>`` is a float) and
+    checked here, so a float, string or NaN never reaches an int() or a comparison."""
+    family = sequences.family(name)
+
+    def get(key, default):
+        return props[key] if key in props else default
+
+    limit = count_limit(name)
+    count = hashing.check_int(get("sample_count", 4), f"{name} sampler: sample_count", 1,
+                              limit, what=_power_text(limit))
     scramble = get("scramble", family.DEFAULT_SCRAMBLE)
-    if scramble not in family.SCRAMBLES:
+    if not isinstance(scramble, str) or scramble not in family.SCRAMBLES:
         raise ValueError(f"{name} sampler: scramble must be one of "
                          f"{', '.join(map(repr, family.SCRAMBLES))}; got {scramble!r}")
-    seed = hashing.check_int(get("seed", 0), f"{name} sampler: seed", 0)
+    # the seed is added to Mitsuba's 32-bit seed word: larger values would wrap
+    seed = hashing.check_int(get("seed", 0), f"{name} sampler: seed", 0, 2 ** 32 - 1,
+                             what=" (a 32-bit word)")
     params = {}
     for key, parse in _FAMILY_PROPERTIES.get(name, {}).items():
         if key in props:
-            params[key] = parse(props.get(key))
+            params[key] = parse(props[key])
     table = get("table", name == "gfsr")
     if not isinstance(table, bool):
         raise ValueError(f"{name} sampler: table must be a boolean, got {table!r}")
@@ -97,16 +161,21 @@ def _read_properties(name: str, props) -> dict:
                          "(random access by jump-ahead exists on the host only)")
     # gfsr's unrandomised form reads one stream for the whole image (512 MiB at 512x512,
     # 256 spp), so its default bound is its stream limit.
-    table_max_mb = get("table_max_mb", 1024.0 if name == "gfsr" else 256.0)
-    if not table_max_mb > 0:
-        raise ValueError(f"{name} sampler: table_max_mb must be positive, got {table_max_mb!r}")
+    table_max_mb = _parse_table_max_mb(
+        name, get("table_max_mb", 1024.0 if name == "gfsr" else 256.0))
     capacity = hashing.check_int(get("max_sample_count", 0), f"{name} sampler: "
-                                 "max_sample_count", 0, what=" (0: the sample count)")
+                                 "max_sample_count", 0, limit,
+                                 what=f"{_power_text(limit)} (0: the sample count)")
     if capacity and capacity < count:
         raise ValueError(f"{name} sampler: max_sample_count ({capacity}) must be at least "
                          f"sample_count ({count})")
-    if capacity:
-        family.check_count(int(capacity), **params)
+    # the parameters that depend on the set size (a generator coprime with N, a delay
+    # below the trinomial's period): the family's own check, named after the plugin
+    for size in (count, capacity) if capacity else (count,):
+        try:
+            family.check_count(int(size), **params)
+        except ValueError as err:
+            raise ValueError(f"{name} sampler: {err}") from None
     if table and name != "gfsr":
         family.base_table_length(int(count), scramble, None, 1, **params)  # validates
     return {"sample_count": int(count), "scramble": scramble, "base_seed": int(seed),
@@ -283,6 +352,8 @@ def make_sampler_class(name: str):
                           np.ascontiguousarray(w1, dtype=np.uint32), {})
                 _TABLES[(name, self.scramble, key, tuple(self.config["params"].items()))] = cached
             t0, t1, device = cached
+            # on every use: a cached table was checked against its builder's bound only
+            self._check_table_bytes(t0.nbytes + t1.nbytes)
             self._table_bytes = t0.nbytes + t1.nbytes
             return lambda i: (arrays.gather(t0, i, device), arrays.gather(t1, i, device))
 
