@@ -35,8 +35,18 @@ import numpy as np
 from ..sampling import spherical_rectangle as srect
 from ..sampling import spherical_triangle as stri
 from ..sampling import vector_math as vm
+from ..sequences.hashing import check_int
 
 LIGHT_SAMPLING = ("solid_angle", "area")
+
+# sample() unrolls its light and BSDF loops into the traced kernel: each sample adds its
+# code (measured on 2 cores, llvm: about 0.15 s of tracing and compilation per light + BSDF
+# sample pair; 64 + 64 took 21 s on scenes/plane_large_triangle.xml, and 2^40 filled 17 GB
+# before it was stopped). The sampler's sample_count is the way to more samples.
+MAX_TECHNIQUE_SAMPLES = 64
+TECHNIQUE_SAMPLES_NOTE = (" (per camera sample: the loops are unrolled into the kernel, so "
+                          "raise the sampler's sample_count for more; both 0: only the "
+                          "emission seen directly)")
 
 
 def _mis(a, b):
@@ -142,18 +152,28 @@ def make_integrator_class():
 
         def __init__(self, props=None):
             props = mi.Properties() if props is None else props
-            super().__init__(props)
-            self.light_sampling = props.get("light_sampling", "solid_angle")
-            if self.light_sampling not in LIGHT_SAMPLING:
+            # Read untyped and checked before the base class reads its own (typed) ones,
+            # so every error names the plugin, the parameter and what it accepts; nothing
+            # is truncated or converted.
+            def get(key, default):
+                return props[key] if key in props else default
+
+            light_sampling = get("light_sampling", "solid_angle")
+            if not isinstance(light_sampling, str) or light_sampling not in LIGHT_SAMPLING:
                 raise ValueError(f"lowdisc_direct: light_sampling must be one of "
                                  f"{', '.join(map(repr, LIGHT_SAMPLING))}; got "
-                                 f"{self.light_sampling!r}")
-            self.emitter_samples = int(props.get("emitter_samples", 1))
-            self.bsdf_samples = int(props.get("bsdf_samples", 1))
-            if self.emitter_samples < 0 or self.bsdf_samples < 0:
-                raise ValueError("lowdisc_direct: emitter_samples and bsdf_samples must be "
-                                 ">= 0 (both 0: only the emission seen directly)")
-            self.hide_emitters = bool(props.get("hide_emitters", False))
+                                 f"{light_sampling!r}")
+            counts = [check_int(get(key, 1), f"lowdisc_direct: {key}", 0,
+                                MAX_TECHNIQUE_SAMPLES, what=TECHNIQUE_SAMPLES_NOTE)
+                      for key in ("emitter_samples", "bsdf_samples")]
+            hide_emitters = get("hide_emitters", False)
+            if not isinstance(hide_emitters, bool):
+                raise ValueError(f"lowdisc_direct: hide_emitters must be a boolean, got "
+                                 f"{hide_emitters!r}")
+            super().__init__(props)
+            self.light_sampling = light_sampling
+            self.emitter_samples, self.bsdf_samples = counts
+            self.hide_emitters = hide_emitters
             if (self.light_sampling == "solid_angle" and self.emitter_samples + self.bsdf_samples
                     and not dr.is_jit_v(mi.Float)):
                 # a scalar variant calls sample() once per sample: the light table would be
