@@ -18,14 +18,15 @@ float32 loses ~1e-4 rad, and the cosine's own range reduction adds more. Instead
 is kept in turns, c r^2 with c = k / (2 pi), and reduced modulo 1 exactly where it is
 large: each coordinate is split into a half-integer offset a from the centre and a
 fraction t (x - W/2 = a + t, both exact), so r^2 = sum(a^2) + sum((2a + t) t). The large
-part c a^2 is reduced with no rounding error at all (a^2 is exact for |a| < 2048; c is
-carried as c_hi + c_lo with c_hi a float32; a fused multiply-add recovers the rounding
-error of c_hi a^2 exactly); only the small part c (2a + t) t, about the local frequency
-in size, is rounded. Measured against float64 at the same float32 points (a test checks
-it): the error of f is below 5e-7 for the default k (2.7e-7 at W = 512 and 4096, 3.8e-7
-at 513 x 511; forming k r^2 directly gives 6e-5 and 5e-4) and grows with the local
-frequency (2e-6 at k = 8 pi / W). The renderer's own float32 film coordinates (~3e-5 px
-near x = 512) move the sample points by more than that.
+part c a^2 is reduced with no rounding error at all (c is carried as c_hi + c_lo with c_hi
+a float32; fused multiply-adds recover the rounding errors of a^2, inexact in float32 for
+|a| > 2048 at odd sizes, and of c_hi a^2 exactly); only the small part c (2a + t) t, about
+the local frequency in size, is rounded. Measured against float64 at the same float32
+points (a test checks it): the error of f is below 5e-7 for the default k (2.7e-7 at
+W = 512 and 4096, 3.8e-7 at 513 x 511; forming k r^2 directly gives 6e-5 and 5e-4) and
+grows with the local frequency (2e-6 at k = 8 pi / W), in proportion to k (W + H): the
+bound ``zoneplate_max_k`` derives from it is what the textures accept. The renderer's own
+float32 film coordinates (~3e-5 px near x = 512) move the sample points by more than that.
 """
 
 from __future__ import annotations
@@ -60,6 +61,49 @@ def zoneplate_k(width: int, k=None) -> float:
     return float(k)
 
 
+# The zone plate a renderer's precision can render: the largest k for which (1) the error
+# of f made by the pattern's arithmetic stays below ZONEPLATE_MAX_ERROR everywhere on the
+# W x H film, and (2) the phase turns by at most ZONEPLATE_MAX_TURN between neighbouring
+# film coordinates (the samples' positions are floats: beyond, a pixel's samples land on a
+# grid too coarse for the rings and the image aliases onto the float grid, not the pixels).
+#
+# (1) Error model (patterns module doc), with u the unit roundoff of the arithmetic (2^-24
+# float32, 2^-53 float64): the small part c (2a + t) t of each axis, up to c (W + 1) turns,
+# is rounded a few times, and the whole phase c r^2 <= c (W^2 + H^2) / 4 carries a
+# relative error below 2^-51 (the float64 rate c = k / (2 pi), with 2 pi rounded, and in
+# float64 arithmetic the rounding of c_hi a^2 once a^2 c_hi needs over 53 bits); with
+# |df| <= pi |d turns|,
+#     |df| <= k [2 u (W + H + 2) + 2^-54 (W^2 + H^2)].
+# Beyond 2^24 turns (the brief's "~2^24") float32 keeps no fraction of the small part and
+# f comes out as a constant-looking pattern: at k = 1e30 every value is 1.0.
+# (2) Film coordinates up to D = max(W, H) are spaced by at most 2 u_c D (u_c: the unit
+# roundoff of the coordinates) and the phase moves by at most c D turns per pixel there,
+# so at most 2 u_c c D^2 turns per spacing: k <= 2 pi ZONEPLATE_MAX_TURN / (2 u_c D^2).
+ZONEPLATE_MAX_ERROR = 1e-4
+ZONEPLATE_MAX_TURN = 1.0 / 8.0
+_UNIT_ROUNDOFF = {"float32": 2.0 ** -24, "float64": 2.0 ** -53}
+
+
+def zoneplate_max_k(width: int, height: int, arithmetic: str = "float32",
+                    coordinates: str | None = None) -> float:
+    """The largest zone plate k (rad per px^2) that a ``width`` x ``height`` film renders
+    right when the pattern is evaluated in ``arithmetic`` ("float32": JIT variants;
+    "float64": numpy, scalar variants) at film coordinates of precision ``coordinates``
+    (default: the same). See ZONEPLATE_MAX_ERROR and ZONEPLATE_MAX_TURN."""
+    width, height = check_size("width", width), check_size("height", height)
+    coordinates = arithmetic if coordinates is None else coordinates
+    if arithmetic not in _UNIT_ROUNDOFF or coordinates not in _UNIT_ROUNDOFF:
+        raise ValueError(f"arithmetic and coordinates must be one of "
+                         f"{', '.join(map(repr, _UNIT_ROUNDOFF))}; got {arithmetic!r}, "
+                         f"{coordinates!r}")
+    u, uc = _UNIT_ROUNDOFF[arithmetic], _UNIT_ROUNDOFF[coordinates]
+    per_k = 2.0 * u * (width + height + 2) + 2.0 ** -54 * (width * width + height * height)
+    arithmetic_bound = ZONEPLATE_MAX_ERROR / per_k
+    d = max(width, height)
+    grid_bound = TWO_PI * ZONEPLATE_MAX_TURN / (2.0 * uc * d * d)
+    return min(arithmetic_bound, grid_bound)
+
+
 def check_grid(spacing, line_width) -> tuple[float, float]:
     """``(spacing, line_width)`` as floats, with 0 < spacing and 0 < line_width < spacing/sqrt(2).
 
@@ -91,9 +135,10 @@ class _NumpyOps:
 
     @staticmethod
     def fma(a, b, c):
-        # float64 here: the zone plate's products (a float32 factor times an integer below
-        # 2^29) are exact, so a * b + c rounds once, like fma; elsewhere one more rounding
-        # at 1e-16 is immaterial.
+        # float64 here: the zone plate's products (a float32 factor times a quarter-integer
+        # below 2^29, i.e. sizes below 2^14) are exact, so a * b + c rounds once, like fma;
+        # beyond, and elsewhere, one more rounding at 1e-16 relative is immaterial (it is
+        # in zoneplate_max_k's error bound).
         return a * b + c
 
     @staticmethod
@@ -151,12 +196,14 @@ def _square_turns(ops, d, centre: float, c_hi: float, c_lo: float):
     i = ops.floor(d)
     t = d - i
     a = i - centre
-    big = a * a                              # exact while |a| < 2048
+    big = a * a
+    big_err = ops.fma(a, a, -big)            # exact: big + big_err = a^2 (0 while |a| < 2048)
     p = big * c_hi
-    p_err = ops.fma(big, c_hi, -p)           # exact: p + p_err = c_hi a^2
+    p_err = ops.fma(big, c_hi, -p)           # exact: p + p_err = c_hi big
     large = p - ops.rint(p)                  # exact (Sterbenz)
-    small = ((2.0 * a + t) * t) * c_hi
-    return large, small, p_err + big * c_lo
+    s = (2.0 * a + t) * t
+    small = ops.fma(s, c_lo, s * c_hi)       # c s: c_lo s is as large as c_hi s's rounding
+    return large, small, p_err + big * c_lo + big_err * c_hi
 
 
 def _reduce(turns, ops):

@@ -1,6 +1,9 @@
 """Mitsuba 3 textures of the two analytic test patterns (``lowdisc.patterns``): plugin types
 ``zoneplate`` (width, height, optional k) and ``diagonal_grid`` (width, height, spacing,
-line_width), after Doi, Yamaguchi and Chiba (1997), section 4.
+line_width), after Doi, Yamaguchi and Chiba (1997), section 4. width and height are
+integers (``hashing.check_int``: 8.0 is refused); k is at most
+``patterns.zoneplate_max_k`` for the film and the variant's precision (beyond it the
+variant's floats cannot render the rings), and every error names the texture.
 
 A texture evaluates its pattern at the film point of the surface uv: x = u W, y = (1 - v) H.
 That is the film point when Mitsuba's ``rectangle`` (v grows along its local +y) fills an
@@ -18,6 +21,7 @@ uniformly, so the textures also serve as emitters under next-event estimation.
 from __future__ import annotations
 
 from .. import patterns
+from ..sequences.hashing import check_int
 
 
 def _parameter(props, name: str, default=None):
@@ -28,6 +32,32 @@ def _parameter(props, name: str, default=None):
         raise ValueError(f"{name} is required: a positive integer, the film's {name} in "
                          f"pixels (texture parameter {name!r})")
     return default
+
+
+def _size(kind: str, props, name: str) -> int:
+    """Texture parameter ``name`` (width or height): an integer >= 1 by the package's one
+    integer rule (8.0 and "8" are refused, as for the samplers' counts)."""
+    return check_int(_named(kind, _parameter, props, name), name, 1,
+                     what=f" (the film's {name} in pixels, {kind} texture)")
+
+
+def _named(kind: str, check, *args):
+    """``check(*args)``, its ValueError naming the texture (the message still starts with
+    the parameter's name)."""
+    try:
+        return check(*args)
+    except ValueError as err:
+        raise ValueError(f"{err} ({kind} texture)") from None
+
+
+def _precisions() -> tuple[str, str]:
+    """(arithmetic, film coordinates) of the active variant: a JIT variant evaluates the
+    pattern in its Float; a scalar variant in numpy float64, at float32 coordinates
+    unless the variant is a double one."""
+    import drjit as dr
+    import mitsuba as mi
+    coordinates = "float64" if "double" in mi.variant() else "float32"
+    return (coordinates if dr.is_jit_v(mi.Float) else "float64"), coordinates
 
 
 def _classes():
@@ -42,8 +72,8 @@ def _classes():
 
         def __init__(self, props):
             mi.Texture.__init__(self, props)
-            self.width = patterns.check_size("width", _parameter(props, "width"))
-            self.height = patterns.check_size("height", _parameter(props, "height"))
+            self.width = _size(self.kind, props, "width")
+            self.height = _size(self.kind, props, "height")
             self._mean = None
 
         def value(self, x, y):
@@ -93,9 +123,24 @@ def _classes():
     class ZonePlateTexture(PatternTexture):
         """(1 + cos(k r^2)) / 2 about the film centre; k defaults to pi / width."""
 
+        kind = "zoneplate"
+
         def __init__(self, props):
             super().__init__(props)
-            self.k = patterns.zoneplate_k(self.width, props["k"] if "k" in props else None)
+            k = props["k"] if "k" in props else None
+            self.k = _named(self.kind, patterns.zoneplate_k, self.width, k)
+            # Beyond this k the variant's floats cannot render the rings (at k = 1e30 a
+            # float32 kernel returned 1.0 everywhere): refuse rather than render garbage.
+            arithmetic, coordinates = _precisions()
+            limit = patterns.zoneplate_max_k(self.width, self.height, arithmetic, coordinates)
+            if self.k > limit:
+                raise ValueError(
+                    f"k must be at most {limit:.4g} rad per px^2 for a {self.width} x "
+                    f"{self.height} zoneplate texture in {mi.variant()} ({arithmetic} "
+                    f"arithmetic, {coordinates} film coordinates): beyond it the pattern's "
+                    f"error exceeds {patterns.ZONEPLATE_MAX_ERROR:g} or its phase turns by "
+                    f"more than {patterns.ZONEPLATE_MAX_TURN:g} between neighbouring film "
+                    f"coordinates (lowdisc.patterns.zoneplate_max_k); got {self.k!r}")
 
         def value(self, x, y):
             return patterns.zoneplate(x, y, self.width, self.height, self.k)
@@ -110,10 +155,13 @@ def _classes():
     class DiagonalGridTexture(PatternTexture):
         """1 on the lines x +- y = spacing m (width line_width), 0 elsewhere."""
 
+        kind = "diagonal_grid"
+
         def __init__(self, props):
             super().__init__(props)
-            self.spacing, self.line_width = patterns.check_grid(
-                _parameter(props, "spacing", 16.0), _parameter(props, "line_width", 0.5))
+            self.spacing, self.line_width = _named(
+                self.kind, patterns.check_grid, _parameter(props, "spacing", 16.0),
+                _parameter(props, "line_width", 0.5))
 
         def value(self, x, y):
             return patterns.diagonal_grid(x, y, self.spacing, self.line_width)
