@@ -20,6 +20,7 @@ from conftest import exception_messages, jit_types, use_variant
 mi = pytest.importorskip("mitsuba")
 
 from lowdisc import patterns, references  # noqa: E402
+from lowdisc.mitsuba import samplers  # noqa: E402
 from lowdisc.sequences import gfsr  # noqa: E402
 
 
@@ -397,3 +398,14 @@ def test_grid_reference_matches_polygon_clipping_at_extreme_spacings(spacing, li
     for row, col in [(0, 0), (9, 11), *zip(rng.integers(0, 10, 6), rng.integers(0, 12, 6))]:
         assert abs(reference[row, col] - oracle_coverage(row, col, spacing, line_width)) \
             < 1e-12, (row, col)
+
+
+@pytest.mark.parametrize("kind", samplers.SAMPLER_TYPES)
+def test_setters_name_their_own_parameter_beyond_the_limit(kind):
+    """set_max_sample_count() and set_sample_count() called on a loaded sampler name the
+    parameter they set, and the family's bound, like the load-time checks."""
+    s = mi.load_dict({"type": kind, "sample_count": 4})
+    with pytest.raises(ValueError, match=r"max_sample_count must be an integer in 0\.\."):
+        s.set_max_sample_count(2 ** 40)
+    with pytest.raises(ValueError, match=r"sample_count must be an integer in 1\.\."):
+        s.set_sample_count(2 ** 40)

@@ -147,7 +147,7 @@ def _read_properties(name: str, props) -> dict:
     if not isinstance(scramble, str) or scramble not in family.SCRAMBLES:
         raise ValueError(f"{name} sampler: scramble must be one of "
                          f"{', '.join(map(repr, family.SCRAMBLES))}; got {scramble!r}")
-    # the seed is added to Mitsuba's 32-bit seed word: larger values would wrap
+    # the seed is hashed as one 32-bit word: larger values would wrap
     seed = hashing.check_int(get("seed", 0), f"{name} sampler: seed", 0, 2 ** 32 - 1,
                              what=" (a 32-bit word)")
     params = {}
@@ -244,7 +244,9 @@ def make_sampler_class(name: str):
         def set_sample_count(self, spp):
             if self._in_base:
                 return super().set_sample_count(spp)
-            spp = hashing.check_int(spp, f"{name} sampler: sample_count", 1)
+            limit = count_limit(name)
+            spp = hashing.check_int(spp, f"{name} sampler: sample_count", 1, limit,
+                                    what=_power_text(limit))
             count = family.check_count(spp, **self.config["params"])
             if count != spp:
                 mi.Log(mi.LogLevel.Warn, f"{name} sampler: sample count {spp} is not "
@@ -261,7 +263,9 @@ def make_sampler_class(name: str):
             continues the same randomised sequence; a point set becomes a set of ``count``
             points read in table order (the paper's proposal for adaptive sampling).
             """
-            count = hashing.check_int(count, f"{name} sampler: max_sample_count", 0)
+            limit = count_limit(name)
+            count = hashing.check_int(count, f"{name} sampler: max_sample_count", 0, limit,
+                                      what=_power_text(limit))
             if count:
                 family.check_count(int(count), **self.config["params"])
             self.config["capacity"] = int(count)
