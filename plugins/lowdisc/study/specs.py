@@ -12,6 +12,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+LOWDISC_TYPES = ("sobol", "gfsr", "lattice", "hammersley", "halton")
+
+# Bounds of one study run, checked before anything renders (``lowdisc study`` refuses
+# values beyond them with a one-line reason).
+MAX_LANES = 1 << 30     # samples in one render pass: a quarter of the 2^32 lanes Mitsuba
+#                         allows, as samplers may round spp up (orthogonal up to 2.5x).
+#                         Memory: a 256x256 pattern at 256 spp (llvm_ad_mono) peaked at
+#                         1.2 bytes per sample, 9 for unrandomised gfsr (its stream), so
+#                         at most about 9 GiB. The full study's largest render (a 256x256
+#                         Cornell reference at 16384 spp) is exactly this.
+MAX_SIZE = 2048         # image side: 4x the paper's 512; a 2048x2048 pattern's 256-spp
+#                         paper reference is MAX_LANES, and images are scored as float64
+MAX_REPEATS = 1000      # timed renders per configuration
+MAX_DISCREPANCY_POINTS = 1 << 16   # exact D* and L2-star cost O(N^2): minutes per set here
+
 
 @dataclass(frozen=True)
 class SamplerSpec:
@@ -36,6 +51,48 @@ class SamplerSpec:
 
     def sampler_dict(self, spp: int) -> dict:
         return {"type": self.type, "sample_count": int(spp), **self.props_dict}
+
+    @property
+    def lowdisc(self) -> bool:
+        """One of lowdisc's own samplers (not a Mitsuba built-in)."""
+        return self.type in LOWDISC_TYPES
+
+    def runs_in(self, part: str) -> bool:
+        """Whether study part ``part`` can use this sampler.
+
+        patterns, curves, lights: any sampler renders them. fig12 (in the adaptive part):
+        lowdisc samplers, read in rounds by sample offset. adaptive: randomised sequences
+        that extend (sobol, gfsr, halton): the error estimate needs randomised replicates
+        and every round continues each pixel's sequence. tables: lowdisc samplers with a
+        look-up table form (randomised halton has none: its scrambles permute digits).
+        """
+        if part in ("patterns", "curves", "lights"):
+            return True
+        if not self.lowdisc:
+            return False
+        if part == "fig12":
+            return True
+        if part == "adaptive":
+            from .. import sequences
+            return self.scramble != "none" and sequences.family(self.type).EXTENSIBLE
+        if part == "tables":
+            return self.type != "halton" or self.scramble == "none"
+        raise ValueError(f"unknown study part {part!r}")
+
+    def check_render(self, spp: int, pixels: int) -> None:
+        """ValueError unless this sampler can render ``spp`` samples in each of ``pixels``
+        pixels: its family's sample-count limit, and unrandomised GFSR's global stream."""
+        if not self.lowdisc:
+            return
+        from .. import sequences
+        family = sequences.family(self.type)
+        family.check_count(int(spp))
+        if self.type == "gfsr" and self.scramble == "none":
+            words = family.kernel_table_words(int(spp), "none", pixels=int(pixels))
+            if words > family.MAX_STREAM_WORDS:
+                raise ValueError(
+                    f"unrandomised gfsr reads one stream of {words} words for {pixels} "
+                    f"pixels at {spp} spp, more than the {family.MAX_STREAM_WORDS} allowed")
 
 
 def _none(kind, paper_name):
