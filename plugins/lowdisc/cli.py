@@ -2,9 +2,43 @@
 
     lowdisc study [--full] [options]   the study (quick built-in default; --full: paper size)
     lowdisc sequences [options]        discrepancy table of every sequence, and point plots
-    lowdisc info                       the Mitsuba variant that would be used, and why
+    lowdisc info [--variant NAME]      the Mitsuba variant that would be used, and why
 
-Bad input exits with status 2 and a one-line reason; nothing already written is lost.
+Bad input exits with status 2 and one line, ``lowdisc: error: ...`` naming the option and
+what it allows, before anything renders or is written; nothing already written is lost.
+An option given must have a value (``--samplers ""`` is an error, not "all"), and a list
+names each value once.
+
+How the study's options reach its parts (patterns, curves, lights, adaptive, tables):
+
+- ``--size N``: every part's images are N x N: the patterns (patterns, curves, tables),
+  the light scenes and the adaptive renders.
+- ``--spp LIST``: every part's sample counts: the patterns' tables, the points of the
+  curves, the light renders and the tables' renders; the adaptive part's uniform renders,
+  with its adaptive renders capped at the largest. Adaptive rendering doubles 4 replicates
+  from 2 spp each, so there every value must be 4 x a power of two, at least 8. References
+  keep their own counts (patterns: stratified at 256 spp; the Cornell boxes: independent
+  at 4096 spp, 16384 with --full).
+- ``--samplers LIST``: patterns, curves and lights render every sampler named; the adaptive
+  part (and its Fig. 12) and tables take those named that they can run
+  (``SamplerSpec.runs_in``: adaptive needs a randomised sequence that extends, tables a
+  look-up table form). The lights part also times sample generation of its baselines,
+  sobol-none and independent.
+- ``--scenes LIST``: patterns, curves and tables render the patterns named, lights the
+  light scenes named, adaptive those with an exact reference (patterns and planes).
+- ``--seeds N``: patterns, curves, lights, adaptive (tables are timings with fixed seeds).
+- ``--repeats N``: patterns, curves, lights, tables (adaptive times every render once).
+
+A part that these options leave nothing to run (no scene, or no sampler it can use) is an
+error when --parts names it; without --parts it is left out, with a note on stderr. An
+option, scene or sampler that no part of the run uses (``--parts tables --seeds 3``,
+``--parts tables --samplers sobol,stratified``) is an error.
+
+Bounds, checked up front: one render pass has at most 2^30 samples (size x size x spp;
+Mitsuba allows 2^32, and samplers may round spp up), --size at most 2048, --seeds at most
+977 (clear of the references' seeds), --repeats at most 1000, and point sets whose exact
+discrepancy is computed (the patterns part's --spp, sequences' --n, --plot-n) at most
+65536 points.
 """
 
 from __future__ import annotations
@@ -18,18 +52,69 @@ class UsageError(Exception):
     """A bad command-line value; reported in one line, exit status 2."""
 
 
-def _int_list(text: str, name: str) -> tuple[int, ...]:
-    try:
-        values = tuple(int(v) for v in text.replace(",", " ").split())
-    except ValueError:
-        raise UsageError(f"--{name} takes integers separated by commas, got {text!r}") from None
-    if not values:
-        raise UsageError(f"--{name} needs at least one value")
+# -- checking values: one helper per kind ----------------------------------------------
+
+def _text(value: str | None, option: str) -> str | None:
+    """A single string option: None when not given, never empty when given."""
+    if value is not None and not value.strip():
+        raise UsageError(f"{option} needs a value")
+    return value
+
+
+def _entries(text: str, option: str) -> list[str]:
+    """The comma-separated entries of a list option; empty lists and entries are errors."""
+    entries = [e.strip() for e in _text(text, option).split(",")]
+    if not all(entries):
+        raise UsageError(f"{option} has an empty entry in {text!r}; separate values by "
+                         "single commas")
+    return entries
+
+
+def _unique(values: tuple, option: str) -> tuple:
+    for i, v in enumerate(values):
+        if v in values[:i]:
+            raise UsageError(f"{option} names {v} twice; give each value once")
     return values
 
 
-def _str_list(text: str) -> tuple[str, ...]:
-    return tuple(v for v in text.replace(",", " ").split() if v)
+def _names(text: str, option: str, choices, what: str) -> tuple[str, ...]:
+    """A non-empty list of distinct names, each one of ``choices``."""
+    names = tuple(_entries(text, option))
+    for name in names:
+        if name not in choices:
+            raise UsageError(f"{option}: unknown {what} {name!r}; choose from "
+                             f"{', '.join(choices)}")
+    return _unique(names, option)
+
+
+def _counts(text: str, option: str, top: int, why: str) -> tuple[int, ...]:
+    """A non-empty list of distinct integers in 1..``top``."""
+    try:
+        values = tuple(int(e) for e in _entries(text, option))
+    except ValueError:
+        raise UsageError(f"{option} takes integers separated by commas, got {text!r}") from None
+    for v in values:
+        if not 1 <= v <= top:
+            raise UsageError(f"{option} values must be positive and at most {top} ({why}), "
+                             f"got {v}")
+    return _unique(values, option)
+
+
+def _bounded(value: int, option: str, low: int, top: int, why: str) -> int:
+    """One integer in low..top."""
+    if not low <= value <= top:
+        raise UsageError(f"{option} must be at least {low} and at most {top} ({why}), "
+                         f"got {value}")
+    return value
+
+
+def _out_dir(text: str, option: str = "--out") -> Path:
+    """An output directory: given, and not an existing file (writability is checked last,
+    as it creates the directory)."""
+    out = Path(_text(text, option))
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{option} {out} is a file, not a directory")
+    return out
 
 
 # -- lowdisc sequences ----------------------------------------------------------------
@@ -37,22 +122,25 @@ def _str_list(text: str) -> tuple[str, ...]:
 def cmd_sequences(args) -> int:
     from . import sequences
     from .metrics import discrepancy
-    counts = _int_list(args.n, "n")
-    if min(counts) < 1:
-        raise UsageError("--n values must be positive")
-    out = Path(args.out)
-    _check_writable(out)
+    from .study.specs import MAX_DISCREPANCY_POINTS
+    counts = _counts(args.n, "--n", MAX_DISCREPANCY_POINTS,
+                     "2^16: exact discrepancy costs O(N^2)")
+    plot_n = _bounded(args.plot_n, "--plot-n", 1, MAX_DISCREPANCY_POINTS,
+                      "2^16 points fill a scatter plot")
+    seed = _bounded(args.seed, "--seed", 0, 2**32 - 1, "2^32 - 1: seeds are 32-bit words")
+    out = _out_dir(args.out)
+    _check_writable_dir(out)
     rows = []
     header = f"{'sequence':<11} {'N':>5} {'exact D*':>10} {'L2-star':>10} {'paper est.':>10}"
     print(header)
     print("-" * len(header))
     for name in sequences.NAMES:
         for n in counts:
-            pts = sequences.points(name, n, 2, seed=args.seed)
+            pts = sequences.points(name, n, 2, seed=seed)
             row = {"sequence": name, "n": n,
                    "star_discrepancy": discrepancy.star_discrepancy(pts),
                    "l2_star_discrepancy": discrepancy.l2_star_discrepancy(pts),
-                   "paper_discrepancy": discrepancy.paper_discrepancy(pts, seed=args.seed)}
+                   "paper_discrepancy": discrepancy.paper_discrepancy(pts, seed=seed)}
             rows.append(row)
             print(f"{name:<11} {n:>5} {row['star_discrepancy']:>10.5f} "
                   f"{row['l2_star_discrepancy']:>10.5f} {row['paper_discrepancy']:>10.5f}")
@@ -61,7 +149,7 @@ def cmd_sequences(args) -> int:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    plot = _plot_sequences(out / "sequences.png", args.plot_n, args.seed)
+    plot = _plot_sequences(out / "sequences.png", plot_n, seed)
     print(f"\nwrote {out / 'sequences.csv'} and {plot}")
     return 0
 
@@ -87,71 +175,213 @@ def _plot_sequences(path: Path, n: int, seed: int) -> Path:
     return path
 
 
+def _check_writable_dir(out: Path) -> None:
+    """Create ``out`` and write a probe file in it, or a one-line error."""
+    from .study.store import atomic_write_text
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        atomic_write_text(probe, "ok")
+        probe.unlink()
+    except OSError as err:
+        raise UsageError(f"output directory {out} is not writable: "
+                         f"{err.strerror or err}") from None
+
+
 # -- lowdisc study --------------------------------------------------------------------
+
+OPTION_PARTS = {    # options that only some parts use
+    "--seeds": ("patterns", "curves", "lights", "adaptive"),
+    "--repeats": ("patterns", "curves", "lights", "tables"),
+}
+
 
 def cmd_study(args) -> int:
     from .study import run_study
-    from .study.specs import BY_LABEL, StudyConfig
-    from .mitsuba.scenes import scene_path
-    config = StudyConfig.full() if args.full else StudyConfig.quick()
-    if args.samplers:
-        labels = _str_list(args.samplers)
-        unknown = [s for s in labels if s not in BY_LABEL]
-        if unknown:
-            raise UsageError(f"unknown sampler {unknown[0]!r}; choose from "
-                             f"{', '.join(BY_LABEL)}")
-        config.samplers = labels
-        # every part keeps only the samplers asked for
-        for attr in ("curve_samplers", "light_samplers", "fig12_samplers",
-                     "adaptive_samplers", "table_samplers"):
-            setattr(config, attr, tuple(s for s in getattr(config, attr) if s in labels))
-    if args.scenes:
-        scenes = _str_list(args.scenes)
-        for s in scenes:
-            try:
-                scene_path(s)
-            except FileNotFoundError as err:
-                raise UsageError(str(err)) from None
-        from .study.lights import LIGHT_SCENES
-        known = ("zoneplate", "diagonal_grid") + tuple(LIGHT_SCENES)
-        other = [s for s in scenes if s not in known]
-        if other:
-            raise UsageError(f"scene {other[0]!r} is not part of the study; its scenes are "
-                             f"{', '.join(known)}")
-        config.patterns = tuple(s for s in scenes if s in ("zoneplate", "diagonal_grid"))
-        config.light_scenes = tuple(s for s in scenes if s in LIGHT_SCENES)
-        config.adaptive_scenes = tuple(s for s in config.adaptive_scenes if s in scenes)
-    if args.spp:
-        spp = _int_list(args.spp, "spp")
-        if min(spp) <= 0:
-            raise UsageError(f"--spp values must be positive, got {min(spp)}")
-        config.spp = spp
-    if args.seeds is not None:
-        if args.seeds < 1:
-            raise UsageError(f"--seeds must be at least 1, got {args.seeds}")
-        config.seeds = tuple(range(args.seeds))
-    if args.size is not None:
-        if args.size < 1:
-            raise UsageError(f"--size must be positive, got {args.size}")
-        config.size = args.size
-    if args.repeats is not None:
-        if args.repeats < 1:
-            raise UsageError(f"--repeats must be at least 1, got {args.repeats}")
-        config.repeats = args.repeats
-    if args.parts:
-        parts = _str_list(args.parts)
-        known = StudyConfig.quick().parts
-        bad = [p for p in parts if p not in known]
-        if bad:
-            raise UsageError(f"unknown part {bad[0]!r}; choose from {', '.join(known)}")
-        config.parts = parts
-    out = Path(args.out or f"results/study-{config.name}")
+    config = _study_config(args)
+    out = _out_dir(args.out) if args.out is not None else Path(f"results/study-{config.name}")
     _check_variant(args.variant)
     _check_writable(out)
     summary = run_study(config, out, variant=args.variant, progress=not args.quiet)
     print(f"lowdisc study ({config.name}): {summary['ran']} jobs run, {summary['skipped']} "
           f"kept from before, {summary['rows']} rows; report: {out / 'report.md'}")
     return 0
+
+
+def _study_config(args):
+    """The StudyConfig the study options ask for (see the module docstring), checked."""
+    from .study.specs import BY_LABEL, MAX_REPEATS, MAX_SIZE, MAX_LANES, PATTERNS, StudyConfig
+    config = StudyConfig.full() if args.full else StudyConfig.quick()
+    if args.parts is not None:
+        config.parts = _names(args.parts, "--parts", StudyConfig.quick().parts, "part")
+    if args.samplers is not None:
+        labels = _names(args.samplers, "--samplers", tuple(BY_LABEL), "sampler")
+        config.samplers = config.curve_samplers = config.light_samplers = labels
+        config.fig12_samplers = _runnable(labels, "fig12")
+        config.adaptive_samplers = _runnable(labels, "adaptive")
+        config.table_samplers = _runnable(labels, "tables")
+    if args.scenes is not None:
+        scenes = _names(args.scenes, "--scenes",
+                        _part_scenes("patterns") + _part_scenes("lights"), "scene")
+        config.patterns = tuple(s for s in scenes if s in PATTERNS)
+        config.light_scenes = tuple(s for s in scenes if s in _part_scenes("lights"))
+        config.adaptive_scenes = tuple(s for s in scenes if s in _part_scenes("adaptive"))
+    if args.spp is not None:
+        spp = _counts(args.spp, "--spp", MAX_LANES, "2^30, the samples of one render pass")
+        config.spp = config.curve_spp = config.light_spp = config.table_spp = spp
+        config.adaptive_uniform_spp, config.adaptive_max_spp = spp, max(spp)
+    if args.seeds is not None:
+        top = _max_seeds()
+        config.seeds = tuple(range(_bounded(
+            args.seeds, "--seeds", 1, top,
+            f"seeds 0..{top - 1} stay clear of the references' seed {top}")))
+    if args.size is not None:
+        config.size = config.light_size = config.adaptive_size = _bounded(
+            args.size, "--size", 1, MAX_SIZE, "4x the paper's 512")
+    if args.repeats is not None:
+        config.repeats = _bounded(args.repeats, "--repeats", 1, MAX_REPEATS,
+                                  "timed renders per configuration; the paper's size has 5")
+    _keep_runnable_parts(config, args)
+    _check_all_used(config, args)
+    for option, parts in OPTION_PARTS.items():
+        if getattr(args, option[2:]) is not None and not set(parts) & set(config.parts):
+            raise UsageError(f"{option} applies to the {', '.join(parts)} parts, not to "
+                             f"--parts {','.join(config.parts)}")
+    _check_renders(config)
+    return config
+
+
+def _runnable(labels, part: str) -> tuple[str, ...]:
+    from .study.specs import spec
+    return tuple(label for label in labels if spec(label).runs_in(part))
+
+
+def _part_scenes(part: str) -> tuple[str, ...]:
+    """The scenes part ``part`` can render: adaptive needs an exact reference."""
+    from .study.lights import LIGHT_SCENES
+    from .study.specs import PATTERNS
+    exact = tuple(s for s, (_, reference) in LIGHT_SCENES.items() if reference == "exact")
+    return {"lights": tuple(LIGHT_SCENES), "adaptive": PATTERNS + exact}.get(part, PATTERNS)
+
+
+def _selection(config, part: str) -> tuple[tuple, tuple]:
+    """(scenes, samplers) that part ``part`` of ``config`` renders."""
+    if part == "lights":
+        return config.light_scenes, config.light_samplers
+    if part == "adaptive":
+        return config.adaptive_scenes, config.adaptive_samplers
+    samplers = {"patterns": config.samplers, "tables": config.table_samplers,
+                "curves": tuple(s for s in config.curve_samplers if s in config.samplers)}
+    return config.patterns, samplers[part]
+
+
+def _keep_runnable_parts(config, args) -> None:
+    """A part left without a scene or sampler is an error if --parts names it, else it is
+    left out with a note."""
+    from .study.specs import BY_LABEL
+    reasons = {}
+    for part in config.parts:
+        scenes, samplers = _selection(config, part)
+        if not scenes:
+            reasons[part] = (f"--scenes {args.scenes} names no scene the {part} part "
+                             f"renders ({', '.join(_part_scenes(part))})")
+        elif not samplers:
+            reasons[part] = (f"--samplers {args.samplers} names no sampler the {part} part "
+                             f"runs ({', '.join(_runnable(BY_LABEL, part))})")
+    if args.parts is not None and reasons:
+        raise UsageError(next(iter(reasons.values())))
+    kept = tuple(p for p in config.parts if p not in reasons)
+    if not kept:
+        raise UsageError("no part of the study has anything to run: " + "; ".join(reasons.values()))
+    for part, reason in reasons.items():
+        print(f"lowdisc: note: leaving out the {part} part: {reason}", file=sys.stderr)
+    config.parts = kept
+
+
+def _check_all_used(config, args) -> None:
+    """Every scene and sampler named is rendered by some part of the run."""
+    scenes, samplers = set(), set(config.fig12_samplers if "adaptive" in config.parts else ())
+    for part in config.parts:
+        part_scenes, part_samplers = _selection(config, part)
+        scenes |= set(part_scenes)
+        samplers |= set(part_samplers)
+    for option, used in (("--scenes", scenes), ("--samplers", samplers)):
+        text = getattr(args, option[2:])
+        unused = [name for name in _entries(text, option) if name not in used] if text else []
+        if unused:
+            raise UsageError(f"{option} names {unused[0]}, which no part of this run "
+                             f"({', '.join(config.parts)}) can use; leave it out, or add a "
+                             "part that uses it to --parts")
+
+
+def _max_seeds() -> int:
+    """Seeds 0..N-1 of the study's renders must differ from the fixed seeds of its
+    reference renders (a reference rendered with a study seed would score itself)."""
+    from .study import lights, patterns
+    return min(patterns.PAPER_REFERENCE_SEED, lights.REFERENCE_SEED)
+
+
+def _renders(config) -> list[tuple]:
+    """(part, size, spp, sampler labels, what) of every render pass the study makes."""
+    from .study.lights import LIGHT_SCENES
+    from .study.patterns import PAPER_REFERENCE_SPP
+    parts, out = config.parts, []
+    if "patterns" in parts or "curves" in parts:
+        out.append(("patterns" if "patterns" in parts else "curves", config.size,
+                    PAPER_REFERENCE_SPP, ("stratified",), "its paper references"))
+    for part, spps in (("patterns", config.spp), ("curves", config.curve_spp),
+                       ("lights", config.light_spp), ("tables", config.table_spp)):
+        if part in parts:
+            size = config.light_size if part == "lights" else config.size
+            out += [(part, size, n, _selection(config, part)[1], "") for n in spps]
+    if "lights" in parts and any(LIGHT_SCENES[s][1] == "render" for s in config.light_scenes):
+        out.append(("lights", config.light_size, config.light_reference_spp, ("independent",),
+                    "its Cornell-box references"))
+    if "adaptive" in parts:
+        top = max(config.adaptive_uniform_spp + (config.adaptive_max_spp,))
+        out.append(("adaptive", config.adaptive_size, top, config.adaptive_samplers, ""))
+    return out
+
+
+def _check_renders(config) -> None:
+    """Every render pass fits MAX_LANES and its samplers' limits; the point sets whose
+    exact discrepancy is computed are small enough; adaptive's counts fit its rounds."""
+    import math
+    from .study.specs import MAX_DISCREPANCY_POINTS, MAX_LANES, spec
+    for part, size, spp, labels, what in _renders(config):
+        lanes = size * size * spp
+        if lanes > MAX_LANES:
+            fix = "lower --size" if what else "lower --size or --spp"
+            raise UsageError(
+                f"the {part} part would render {size}x{size} pixels at {spp} spp"
+                f"{' for ' + what if what else ''}, {lanes} samples in one pass, more than "
+                f"2^30 = {MAX_LANES} (Mitsuba allows 2^32, and samplers may round spp up); "
+                f"{fix} (at {spp} spp --size may be at most {math.isqrt(MAX_LANES // spp)})")
+    if "patterns" in config.parts:
+        for n in config.spp:
+            if n > MAX_DISCREPANCY_POINTS:
+                raise UsageError(
+                    f"--spp {n}: the patterns part computes the exact discrepancy of each "
+                    f"pixel's points, O(spp^2), so its spp must be at most "
+                    f"{MAX_DISCREPANCY_POINTS} (2^16)")
+    if "adaptive" in config.parts:
+        r = config.adaptive_replicates
+        for n in config.adaptive_uniform_spp + (config.adaptive_max_spp,):
+            per = n // r
+            if n % r or per < 2 or per & (per - 1):
+                raise UsageError(
+                    f"--spp {n}: the adaptive part renders {r} replicates whose sample "
+                    f"counts double from 2, so its spp must be {r} x a power of two, at least "
+                    f"{2 * r} ({2 * r}, {4 * r}, {8 * r}, ...); leave adaptive out of --parts "
+                    "for other counts")
+    for part, size, spp, labels, what in _renders(config):
+        for label in labels:
+            try:
+                spec(label).check_render(spp, size * size)
+            except ValueError as err:
+                raise UsageError(f"the {part} part cannot render {label} at {spp} spp on "
+                                 f"{size}x{size} pixels: {err}; lower --spp or --size, or "
+                                 f"leave {label} out of --samplers") from None
 
 
 def _check_writable(out: Path) -> None:
@@ -164,19 +394,25 @@ def _check_writable(out: Path) -> None:
 
 def _check_variant(name: str | None) -> None:
     """The variant asked for (--variant, else $LOWDISC_VARIANT) must exist and run here,
-    and the study needs a JIT one."""
+    and be the mono or rgb variant of a JIT backend: the study renders in both."""
     import os
     from . import variants
-    name = name or os.environ.get(variants.ENV_VAR) or None
+    source = "--variant"
+    if _text(name, source) is None:
+        source, name = f"${variants.ENV_VAR}", os.environ.get(variants.ENV_VAR) or None
     if not name:
         return
     try:
         variants.check_variant(name)
     except variants.VariantError as err:
-        raise UsageError(str(err)) from None
+        raise UsageError(f"{source}: {err}") from None
     if name.startswith("scalar"):
         raise UsageError(f"the study needs a JIT variant (llvm_ad_* or cuda_ad_*), not "
                          f"{name}; scalar variants are for single renders and tests")
+    if name.rpartition("_")[2] not in ("mono", "rgb"):
+        raise UsageError(f"{source} {name}: the study renders in the mono and rgb variants "
+                         "of one backend, so it takes one of them (e.g. llvm_ad_mono or "
+                         "cuda_ad_rgb), not a spectral or polarized variant")
 
 
 # -- lowdisc info ---------------------------------------------------------------------
@@ -184,6 +420,9 @@ def _check_variant(name: str | None) -> None:
 def cmd_info(args) -> int:
     import mitsuba as mi
     from . import variants
+    if _text(args.variant, "--variant") is not None and args.variant not in mi.variants():
+        raise UsageError(f"--variant: unknown Mitsuba variant {args.variant!r}; this build "
+                         f"has: {', '.join(mi.variants())}")
     version = variants.llvm_version()
     print(f"mitsuba {mi.__version__}, libLLVM "
           f"{'.'.join(map(str, version)) if version else 'not loaded'}, "
@@ -196,31 +435,51 @@ def cmd_info(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="lowdisc", description=__doc__.split("\n\n")[0])
-    sub = p.add_subparsers(dest="command", required=True)
+class _Parser(argparse.ArgumentParser):
+    """argparse's errors as UsageError: one line, exit status 2, like every other."""
 
-    s = sub.add_parser("study", help="run the study (quick default, --full for paper size)")
+    def error(self, message):
+        raise UsageError(message)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="lowdisc", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True, metavar="{study,sequences,info}")
+
+    s = sub.add_parser("study", help="run the study (quick default, --full for paper size)",
+                       description=__doc__[__doc__.index("How the study"):],
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("--full", action="store_true",
                    help="the paper's size: 512x512, several seeds, spp 4..1024 curves")
     s.add_argument("--out", help="output directory (default results/study-quick or -full)")
-    s.add_argument("--variant", help="Mitsuba variant backend, e.g. llvm_ad_mono "
-                   "(default: $LOWDISC_VARIANT, else cuda, llvm, scalar)")
-    s.add_argument("--scenes", help="comma-separated scenes (default: all)")
-    s.add_argument("--samplers", help="comma-separated sampler labels (default: all)")
-    s.add_argument("--spp", help="comma-separated samples per pixel for the tables")
-    s.add_argument("--seeds", type=int, help="number of seeds per render")
-    s.add_argument("--size", type=int, help="image width and height in pixels")
-    s.add_argument("--repeats", type=int, help="timed renders per configuration")
+    s.add_argument("--variant", help="a *_mono or *_rgb Mitsuba variant, e.g. llvm_ad_mono: "
+                   "the study renders in both colour modes of its backend "
+                   "(default: $LOWDISC_VARIANT, else cuda, llvm)")
+    s.add_argument("--scenes", help="comma-separated scenes; each part renders those it can "
+                   "(default: each part's own)")
+    s.add_argument("--samplers", help="comma-separated sampler labels: patterns, curves and "
+                   "lights render them all, adaptive and tables those they can run "
+                   "(default: each part's own)")
+    s.add_argument("--spp", help="comma-separated samples per pixel of every part; adaptive "
+                   "takes 8, 16, 32, ... (default: each part's own)")
+    s.add_argument("--seeds", type=int, help="number of seeds per render, 1..977 (patterns, "
+                   "curves, lights, adaptive)")
+    s.add_argument("--size", type=int, help="image width and height of every part, 1..2048")
+    s.add_argument("--repeats", type=int, help="timed renders per configuration, 1..1000 "
+                   "(patterns, curves, lights, tables)")
     s.add_argument("--parts", help="comma-separated parts to run "
-                   "(patterns, curves, lights, adaptive, tables)")
+                   "(patterns, curves, lights, adaptive, tables; default: all that the "
+                   "options leave something to run)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(fn=cmd_study)
 
     q = sub.add_parser("sequences", help="discrepancy table and point plots of every sequence")
-    q.add_argument("--n", default="16,64,256", help="point counts (default 16,64,256)")
-    q.add_argument("--plot-n", type=int, default=256, help="points per plot (default 256)")
-    q.add_argument("--seed", type=int, default=0, help="seed of random and jittered")
+    q.add_argument("--n", default="16,64,256",
+                   help="comma-separated point counts, each 1..65536 (default 16,64,256)")
+    q.add_argument("--plot-n", type=int, default=256,
+                   help="points per plot, 1..65536 (default 256)")
+    q.add_argument("--seed", type=int, default=0,
+                   help="seed of the randomised sequences, 0..2^32-1 (default 0)")
     q.add_argument("--out", default="results/sequences", help="output directory")
     q.set_defaults(fn=cmd_sequences)
 
@@ -231,9 +490,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = build_parser().parse_args(argv)
         return args.fn(args)
     except UsageError as err:
         print(f"lowdisc: error: {err}", file=sys.stderr)
