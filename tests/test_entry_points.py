@@ -13,3 +13,28 @@ def test_python_dash_m_lowdisc_is_the_lowdisc_command():
     bad = subprocess.run([sys.executable, "-m", "lowdisc", "study", "--parts", "nope"],
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "unknown part 'nope'" in bad.stderr, bad.stderr
+
+
+def test_mitsuba_entry_point_module_registers_on_import_and_reload():
+    """The module that pyproject.toml names in the ``mitsuba`` entry-point group registers
+    the plugins when imported with a variant active, and again when reloaded after a
+    variant change: what Mitsuba 3.10's discovery (pull request #1943) does with it."""
+    import importlib
+    import tomllib
+    from pathlib import Path
+
+    import pytest
+    from conftest import use_variant
+    mi = pytest.importorskip("mitsuba")
+    project = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    target = project["project"]["entry-points"]["mitsuba"]["lowdisc"]
+    assert ":" not in target, "the discovery imports a module; it calls nothing"
+    use_variant("scalar_rgb")
+    module = importlib.import_module(target)
+    assert mi.load_dict({"type": "sobol"}).sample_count() == 4
+    use_variant("llvm_ad_rgb")
+    from lowdisc.mitsuba import samplers
+    samplers._REGISTERED.pop(mi.variant(), None)   # as if this variant had not been seen
+    importlib.reload(module)
+    assert mi.variant() in samplers._REGISTERED
+    assert mi.load_dict({"type": "halton"}).sample_count() == 4

@@ -2,8 +2,9 @@
 
 Mitsuba 3.9.1 has no plugin discovery: Python plugins are registered per variant with
 ``mi.register_*``. ``register()`` does that for the active variant and must be called again
-after ``mi.set_variant`` switches to another (Mitsuba 3.10+ calls it itself through the
-``mitsuba`` entry point declared in pyproject.toml).
+after ``mi.set_variant`` switches to another (Mitsuba's discovery, merged for 3.10,
+imports ``lowdisc.autoregister`` through the ``mitsuba`` entry point in pyproject.toml,
+which calls it).
 """
 
 from __future__ import annotations
