@@ -15,7 +15,7 @@ from conftest import jit_types
 from scipy import stats
 
 from lowdisc import sequences
-from lowdisc.sequences import arrays, gfsr
+from lowdisc.sequences import arrays, gf2, gfsr
 
 M32 = 0xFFFFFFFF
 DEFAULTS = [(98, 27), (250, 103)]
@@ -171,7 +171,7 @@ def test_known_primitive_trinomials_and_reciprocals():
 
 def test_factoring_of_2_to_p_minus_1():
     for p in list(range(2, 41)) + [60, 64, 98, 250]:
-        factors = gfsr._mersenne_factors(p)
+        factors = gf2.mersenne_factors(p)
         m = (1 << p) - 1
         for f in factors:
             assert m % f == 0
@@ -196,7 +196,7 @@ def test_non_primitive_trinomial_is_rejected(trinomial, reason):
 
 def test_unverifiable_trinomial_is_rejected(monkeypatch):
     gfsr.is_primitive_trinomial.cache_clear()
-    monkeypatch.setattr(gfsr, "_mersenne_factors", lambda p: None)
+    monkeypatch.setattr(gf2, "mersenne_factors", lambda p: None)
     try:
         with pytest.raises(ValueError, match="cannot verify.*(98, 27)"):
             gfsr.is_primitive_trinomial(89, 38)

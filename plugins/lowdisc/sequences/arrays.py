@@ -20,8 +20,6 @@ from __future__ import annotations
 import numpy as np
 
 U32_MASK = 0xFFFFFFFF
-ONE_MINUS_EPS_F32 = float(np.nextafter(np.float32(1), np.float32(0)))
-ONE_MINUS_EPS_F64 = float(np.nextafter(1.0, 0.0))
 
 
 def is_jit(x) -> bool:
