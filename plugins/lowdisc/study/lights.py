@@ -12,7 +12,6 @@ that sample generation plus Arvo's map takes per sampler.
 from __future__ import annotations
 
 import functools
-import time
 from pathlib import Path
 
 import numpy as np
@@ -149,8 +148,8 @@ def generation_timing_job(spec: SamplerSpec, *, lanes: int, spp: int, repeats: i
                           variant: str) -> list[dict]:
     """Seconds to generate ``lanes`` samples with the sampler and map them through Arvo's
     map in a Dr.Jit kernel (no rendering): the cost the paper's section 5.1 compares."""
-    import drjit as dr
     import mitsuba as mi
+    from .. import timing
     from ..mitsuba import register
     from ..sampling import sample_spherical_triangle
     register()
@@ -158,22 +157,18 @@ def generation_timing_job(spec: SamplerSpec, *, lanes: int, spp: int, repeats: i
     n = sampler.sample_count()
     a, b, c = (mi.Vector3f(*(float(x) for x in v)) for v in FIGURE_TRIANGLE)
 
-    def run():
-        # Trace first (Python work, not timed), then time the one kernel that generates
-        # the samples, maps them and writes the directions and pdfs. (A reduction such as
-        # dr.sum would be evaluated on the spot, before any timer starts.)
+    def trace():
+        # Traced untimed (trace_timed=False), so that the time is the one kernel that
+        # generates the samples, maps them and writes the directions and pdfs. What this
+        # returns must stay unevaluated: a reduction such as dr.sum would run its kernel
+        # here, untimed.
         sampler.set_samples_per_wavefront(n)
         sampler.seed(0, lanes - lanes % n)
-        d, pdf = sample_spherical_triangle(a, b, c, sampler.next_2d())
-        dr.sync_thread()
-        start = time.perf_counter()
-        dr.eval(d, pdf)
-        dr.sync_thread()
-        return time.perf_counter() - start
+        return sample_spherical_triangle(a, b, c, sampler.next_2d())
 
-    run()
-    times = [run() for _ in range(repeats)]
+    series = timing.repeat(trace, repeats,
+                           timer=functools.partial(timing.time_kernel, trace_timed=False))
     return [{"part": "generation", "sampler": spec.label, "type": spec.type,
              "scramble": spec.scramble, "group": spec.group, "lanes": int(lanes),
              "spp": int(spp), "spp_rendered": int(n), "variant": variant,
-             "time_median_s": float(np.median(times)), "time_repeats": repeats}]
+             "time_median_s": series.median, "time_repeats": series.repeats}]

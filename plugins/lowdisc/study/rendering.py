@@ -3,34 +3,35 @@
 Shared by every rendering part of the study. A configuration is rendered once to warm up
 (this traces the Python plugins and compiles the kernel, or loads it from Dr.Jit's
 cache), then once per seed, timed, and again with throw-away seeds until ``repeats``
-timings exist; the time reported is their median. Each seed's image is written as EXR
-and scored (RMSE) against every reference given. References that take a render are
-cached as EXR in the study directory (``cached_reference``).
+timings exist; the time reported is their median. The timing itself is
+``lowdisc.timing``'s (to the end of the kernel, inside ``render_guard``), as for every
+other timing the study reports. Each seed's image is written as EXR and scored (RMSE)
+against every reference given. References that take a render are cached as EXR in the
+study directory (``cached_reference``).
 """
 
 from __future__ import annotations
 
+import functools
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
-from .. import images
+from .. import images, timing
 from ..metrics import image_error
+
+
+def render_scene(scene, seed: int):
+    """``mi.render(scene, seed=seed)``: the call the study times (use it through
+    ``lowdisc.timing``, which evaluates it inside ``render_guard``)."""
+    import mitsuba as mi
+    return mi.render(scene, seed=int(seed))
 
 
 def timed_render(scene, seed: int):
     """(image, seconds) of one ``mi.render``, timed to the end of the kernel."""
-    import drjit as dr
-    import mitsuba as mi
-    from ..tracing import render_guard
-    with render_guard():
-        start = time.perf_counter()
-        image = mi.render(scene, seed=int(seed))
-        dr.eval(image)
-        dr.sync_thread()
-        return image, time.perf_counter() - start
+    return timing.time_kernel(functools.partial(render_scene, scene, seed))
 
 
 def cached_reference(path: Path, render) -> np.ndarray:
@@ -57,11 +58,11 @@ def render_and_score(load, references: dict, *, seeds, repeats: int, out_dir: Pa
     leave that job's rows pointing at pixels they were not computed from."""
     scene = load()
     rendered = scene.sensors()[0].sampler().sample_count()
-    _, warm = timed_render(scene, 10_000 + int(seeds[0]))
-    timings, rows = [], []
+    series = timing.Series()
+    series.warm_up(functools.partial(render_scene, scene, 10_000 + int(seeds[0])))
+    rows = []
     for seed in seeds:
-        image, elapsed = timed_render(scene, int(seed))
-        timings.append(elapsed)
+        image, elapsed = series.time(functools.partial(render_scene, scene, seed))
         a = images.as_array(image).astype(np.float64)
         rel = None
         if out_dir is not None:
@@ -72,10 +73,7 @@ def render_and_score(load, references: dict, *, seeds, repeats: int, out_dir: Pa
         for key, ref in references.items():
             row[key] = image_error.rmse(np.nan_to_num(a, nan=0.0, posinf=0.0, neginf=0.0), ref)
         rows.append(row)
-    for r in range(max(0, repeats - len(seeds))):
-        timings.append(timed_render(scene, 20_000 + r)[1])
-    median = float(np.median(timings))
+    series.top_up(lambda r: render_scene(scene, 20_000 + r), repeats)
     for row in rows:
-        row.update({"time_median_s": median, "time_repeats": len(timings), "warmup_s": warm,
-                    "compile_s": max(0.0, warm - median)})
+        row.update(series.fields())
     return rows

@@ -1,23 +1,27 @@
 """Look-up tables against generation on the fly (the paper's section 5.2, its Table 6).
 
 One job renders a pattern with one sequence at one spp twice, generating the base points
-in the kernel and reading them from a table (the sampler's ``table`` option), alternating
-the two renders so that machine load affects both alike; it reports both medians, their
-ratio and the table's size. GFSR has no table-free kernel form (each word depends on the
-words before it), so its row shows the table alone.
+in the kernel and reading them from a table (the sampler's ``table`` option): a warm-up
+of each, then rounds of one render of each in a seeded random order
+(``lowdisc.timing.interleaved``), so that machine load affects both alike. It reports
+both medians, their ratio and the table's size. GFSR has no table-free kernel form (each
+word depends on the words before it), so its row shows the table alone.
 """
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
+from .. import timing
 from .specs import SamplerSpec
 
 
 def table_job(pattern: str, spec: SamplerSpec, spp: int, *, size: int, repeats: int,
               variant: str) -> list[dict]:
     from ..mitsuba.scenes import load_scene
-    from .rendering import timed_render
+    from .rendering import render_scene
     from ..mitsuba import samplers
     modes = (True,) if spec.type == "gfsr" else (False, True)
     scenes = {}
@@ -26,16 +30,15 @@ def table_job(pattern: str, spec: SamplerSpec, spp: int, *, size: int, repeats: 
         props = {**spec.props_dict, "table": table, "table_max_mb": 2048.0}
         scenes[table] = load_scene(pattern, sampler=spec.type, spp=spp, sampler_props=props,
                                    width=size, height=size)
-    times, images = {t: [] for t in modes}, {}
-    for table, scene in scenes.items():
-        images[table] = timed_render(scene, 5)[0]   # warm-up, and the image
-    for r in range(repeats):
-        for table, scene in scenes.items():
-            times[table].append(timed_render(scene, r)[1])
+    rounds = timing.interleaved([functools.partial(render_scene, sc) for sc in scenes.values()],
+                                repeats, warmup_seed=5)
+    images = dict(zip(modes, rounds.warmup_values))   # the warm-ups' images are compared
+    median = {t: s.median for t, s in zip(modes, rounds.series)}
+    ratio = rounds.ratio_of_medians(modes.index(True), modes.index(False)) \
+        if False in modes else None
     sampler = scenes[True].sensors()[0].sampler()
     identical = bool(np.array_equal(np.array(images[True]), np.array(images[False]))) \
         if False in images else None
-    median = {t: float(np.median(v)) for t, v in times.items()}
     nbytes = int(sampler.table_bytes())
     del scenes, sampler
     samplers.release_tables()   # tables live as long as a study would keep them otherwise
@@ -43,6 +46,6 @@ def table_job(pattern: str, spec: SamplerSpec, spp: int, *, size: int, repeats: 
              "scramble": spec.scramble, "spp": int(spp), "variant": variant,
              "width": size, "height": size, "repeats": repeats,
              "time_generated_s": median.get(False), "time_table_s": median[True],
-             "table_over_generated": (median[True] / median[False]) if False in median else None,
+             "table_over_generated": ratio,
              "table_bytes": nbytes,
              "images_identical": identical}]
