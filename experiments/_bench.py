@@ -1,25 +1,22 @@
-"""Timing helpers shared by the benchmark scripts in this folder, so that every benchmark
-times the same way: a warm-up call (compiles kernels, fills caches), then the median wall
-time of ``repeats`` calls."""
+"""Helpers shared by the benchmark scripts in this folder: the machine they ran on, and
+``median_time``, which times the way every lowdisc timing does (``lowdisc.timing``): a
+warm-up call (compiles kernels, fills caches), then the median wall time of ``repeats``
+calls."""
 
 from __future__ import annotations
 
 import os
 import platform
-import statistics
-import time
+
+from lowdisc import timing
 
 
-def median_time(fn, repeats: int, warmup: bool = True) -> float:
-    """Median seconds of ``repeats`` calls of ``fn()``, after one untimed call."""
-    if warmup:
-        fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+def median_time(fn, repeats: int, warmup: bool = True, timer=timing.time_host) -> float:
+    """Median seconds of ``repeats`` calls of ``fn()``, after a warm-up call (left out of
+    the median) unless ``warmup`` is false. ``timer``
+    is ``lowdisc.timing.time_kernel`` for Dr.Jit work: ``fn()`` then returns the arrays
+    to evaluate, and each call is timed to the end of their kernel."""
+    return timing.repeat(fn, repeats, warmup=warmup, timer=timer).median
 
 
 def cpu_name() -> str:

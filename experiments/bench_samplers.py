@@ -3,8 +3,9 @@
 Scenes: Mitsuba's Cornell box (``mi.cornell_box()``, 256x256, path tracer) and the zone
 plate (512x512, one bounce, mono). For each scene, spp and sampler: one warm-up render
 (traces the Python plugin and compiles the kernel, or loads it from Dr.Jit's cache), then
-``--repeats`` timed renders with different seeds, round-robin over the samplers so that
-machine load falls on all alike. Reported: the median wall time; its ratio to
+``--repeats`` timed renders with different seeds, in rounds over the samplers, each in a
+seeded random order, so that machine load falls on all alike (``lowdisc.timing``, the
+study's timer: to the end of the kernel). Reported: the median wall time; its ratio to
 ``independent`` at the same spp, as the median over rounds of the ratio of the two times
 in the same round (paired, so that a slow phase of a shared machine, which lasts longer
 than a round, cancels; the ratio of the medians is in the JSON too); the warm-up time;
@@ -22,41 +23,37 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import statistics
 from pathlib import Path
 
 LOWDISC = ("sobol", "gfsr", "lattice", "hammersley", "halton")
 BUILTIN = ("independent", "stratified", "multijitter", "ldsampler")
 
 
-def render_once(scene, seed):
-    """Seconds of one render, to the end of its kernel (the study's timer)."""
-    from lowdisc.study.rendering import timed_render
-    return timed_render(scene, seed)[1]
-
-
 def interleaved_timings(scenes, repeats):
-    """Warm every scene up, then time them round-robin, each round in a new (seeded)
-    random order: load on a shared machine then falls on every configuration alike, and
-    no configuration always follows the same one. Returns per scene (warm-up, timed
-    renders in round order, fresh kernels)."""
-    import random
+    """Warm every scene up (seed 1000), then time them in ``repeats`` rounds, each round in
+    a new seeded random order (``lowdisc.timing.interleaved``: load on a shared machine
+    then falls on every configuration alike, and no configuration always follows the same
+    one), counting the kernels compiled afresh in each timed render. Returns the
+    ``Rounds`` and, per scene, the fresh kernels of its timed renders."""
+    import functools
     import drjit as dr
-    warm = [render_once(sc, 1000) for sc in scenes]
-    times = [[] for _ in scenes]
-    fresh = [0 for _ in scenes]
-    order = list(range(len(scenes)))
-    shuffle = random.Random(1997).shuffle
+    from lowdisc import timing
+    from lowdisc.study.rendering import render_scene
+
+    def counting(run):
+        # The timed render's value is replaced by the count of kernels it compiled
+        # afresh: the bench keeps that, not the image. (The history is read outside the
+        # timer.)
+        dr.kernel_history()  # clear
+        _, seconds = timing.time_kernel(run)
+        history = dr.kernel_history([dr.KernelType.JIT])
+        return sum(1 for h in history if not h["cache_hit"]), seconds
+
     with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
-        for r in range(repeats):
-            shuffle(order)
-            for k in order:
-                sc = scenes[k]
-                dr.kernel_history()  # clear
-                times[k].append(render_once(sc, r))
-                history = dr.kernel_history([dr.KernelType.JIT])
-                fresh[k] += sum(1 for h in history if not h["cache_hit"])
-    return list(zip(warm, times, fresh))
+        rounds = timing.interleaved([functools.partial(render_scene, sc) for sc in scenes],
+                                    repeats, warmup_seed=1000, timer=counting,
+                                    keep_values=True)
+    return rounds, [sum(v) for v in rounds.values]
 
 
 def cornell(sampler: dict, spp: int):
@@ -118,23 +115,23 @@ def main(argv=None):
         for spp in spps:
             labels = [config_label(c) for c in configs]
             scenes = [make(c, spp) for c in configs]
-            timings = interleaved_timings(scenes, args.repeats)
-            base = timings[labels.index("independent")][1]
-            for label, scene, (warm, times, fresh) in zip(labels, scenes, timings):
-                median = statistics.median(times)
-                ratio = statistics.median(t / b for t, b in zip(times, base))
+            rounds, fresh_kernels = interleaved_timings(scenes, args.repeats)
+            base = labels.index("independent")
+            for k, (label, scene, fresh) in enumerate(zip(labels, scenes, fresh_kernels)):
+                median, warm = rounds.series[k].median, rounds.series[k].warmup_s
+                ratio = rounds.paired_ratio(k, base)
                 rendered = scene.sensors()[0].sampler().sample_count()
                 rows.append({"scene": scene_name, "variant": variant, "spp": spp,
                              "spp_rendered": rendered, "sampler": label,
                              "median_s": median, "warmup_s": warm,
                              "ratio_to_independent": ratio,
-                             "ratio_of_medians": median / statistics.median(base),
+                             "ratio_of_medians": rounds.ratio_of_medians(k, base),
                              "fresh_kernels_in_timed_renders": fresh,
                              "repeats": args.repeats})
                 print(f"{scene_name:<12} {spp:>4} {label:<16} {rendered:>4} spp  "
                       f"{median:7.3f} s  x{ratio:.3f}  warm-up {warm:6.2f} s  "
                       f"fresh kernels {fresh}", flush=True)
-            del scenes
+            del scenes, rounds
     machine = f"{platform.node()} ({platform.processor() or platform.machine()}, " \
               f"{__import__('os').cpu_count()} CPUs), mitsuba {mi.__version__}"
     out = Path(args.out)

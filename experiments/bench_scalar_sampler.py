@@ -13,19 +13,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
-
-import numpy as np
 
 
-def per_call(sampler, calls: int) -> float:
-    start = time.perf_counter()
+def draw(sampler, calls: int) -> None:
+    """``calls`` samples' worth of sampler calls (two next_* calls per sample)."""
     sampler.seed(1)
     for _ in range(calls):
         sampler.next_1d()
         sampler.next_2d()
         sampler.advance()
-    return (time.perf_counter() - start) / (2 * calls)
 
 
 def main() -> None:
@@ -34,14 +30,17 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     import mitsuba as mi
-    from lowdisc import variants
+    from lowdisc import timing, variants
     from lowdisc.mitsuba import samplers
     variant = variants.set_variant("scalar_rgb")
     rows = {}
     for name in ("independent",) + samplers.SAMPLER_TYPES:
         s = mi.load_dict({"type": name, "sample_count": args.calls})
-        times = [per_call(s, args.calls) for _ in range(args.repeats)]
-        rows[name] = float(np.median(times))
+        # Every repeat is timed, the first too (no kernel to compile; the median discounts
+        # a slow first call).
+        series = timing.repeat(lambda: draw(s, args.calls), args.repeats, warmup=False,
+                               timer=timing.time_host)
+        rows[name] = series.median / (2 * args.calls)
     base = rows["independent"]
     print(f"{variant}: median seconds per next_1d/next_2d call ({args.repeats} repeats of "
           f"{args.calls} samples)")

@@ -55,9 +55,7 @@ def jit_case(name, scramble, n):
     def run():
         key = hashing.hash_words(UInt32(7), pixel)
         w0, w1 = family.pixel_words(j, 0, SPP, scramble, key, pixel=pixel, pixels=n // SPP)
-        x, y = arrays.to_float32(w0), arrays.to_float32(w1)
-        dr.eval(x, y)
-        dr.sync_thread()
+        return arrays.to_float32(w0), arrays.to_float32(w1)   # timed to their kernel's end
     return run
 
 
@@ -67,7 +65,7 @@ def main(argv=None):
     ap.add_argument("--sizes", default="20,24", help="log2 of N")
     ap.add_argument("--out", default="results/bench_sequences")
     args = ap.parse_args(argv)
-    from lowdisc import sequences
+    from lowdisc import sequences, timing
     from lowdisc.sequences import lattice
     rows = []
     for log_n in (int(s) for s in args.sizes.split(",")):
@@ -80,8 +78,8 @@ def main(argv=None):
             results[(name, scramble, "numpy")] = median_time(
                 lambda: sequences.points(name, n, 2, scramble=scramble, seed=1), args.repeats)
         for name, scramble in JIT_CASES:
-            results[(name, scramble, "drjit-llvm")] = median_time(jit_case(name, scramble, n),
-                                                                  args.repeats)
+            results[(name, scramble, "drjit-llvm")] = median_time(
+                jit_case(name, scramble, n), args.repeats, timer=timing.time_kernel)
         ref = {"none": results[("scipy Sobol", "none", "scipy")],
                "scrambled": results[("scipy Sobol", "scrambled", "scipy")]}
         href = {"none": results[("scipy Halton", "none", "scipy")],

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from _bench import cores, cpu_name, median_time
 
+from lowdisc import timing
 from lowdisc.sampling import spherical_rectangle as sr
 from lowdisc.sampling import spherical_triangle as st
 
@@ -71,23 +72,17 @@ def drjit_runs(points, u):
     p0, p1, p2 = (vec(v) for v in TRIANGLE)
     rel = [vec(v - points) for v in TRIANGLE]
     corner, ex, ey = (vec(v) for v in RECTANGLE)
-    dr.eval(x, uu, p0, p1, p2, rel, corner, ex, ey)
-
-    def run(fn):
-        def go():
-            out = fn()
-            dr.eval(out)
-            dr.sync_thread()
-        return go
-
+    dr.eval(x, uu, p0, p1, p2, rel, corner, ex, ey)   # the inputs' transfer is not timed
+    # Each returns its outputs unevaluated: timing.time_kernel times them to the end of
+    # their kernel.
     return {
-        "spherical triangle": run(lambda: st.sample_spherical_triangle(*rel, uu)),
-        "triangle, with fallback": run(lambda: st.sample_triangle(p0, p1, p2, x, uu)),
-        "triangle, by area": run(lambda: st.sample_triangle(p0, p1, p2, x, uu, strategy="area")),
-        "spherical rectangle": run(lambda: sr.sample_spherical_rectangle(corner, ex, ey, x, uu)),
-        "rectangle, with fallback": run(lambda: sr.sample_rectangle(corner, ex, ey, x, uu)),
-        "rectangle, by area": run(lambda: sr.sample_rectangle(corner, ex, ey, x, uu,
-                                                              strategy="area")),
+        "spherical triangle": lambda: st.sample_spherical_triangle(*rel, uu),
+        "triangle, with fallback": lambda: st.sample_triangle(p0, p1, p2, x, uu),
+        "triangle, by area": lambda: st.sample_triangle(p0, p1, p2, x, uu, strategy="area"),
+        "spherical rectangle": lambda: sr.sample_spherical_rectangle(corner, ex, ey, x, uu),
+        "rectangle, with fallback": lambda: sr.sample_rectangle(corner, ex, ey, x, uu),
+        "rectangle, by area": lambda: sr.sample_rectangle(corner, ex, ey, x, uu,
+                                                          strategy="area"),
     }
 
 
@@ -103,10 +98,11 @@ def main(argv=None):
     print("machine: " + ", ".join(f"{k}={v}" for k, v in info.items()))
     print(f"N = 2^{args.log2n} = {n}, median of {args.repeats}")
     rows = []
-    for backend, runs in (("numpy float64", numpy_runs(points, u)),
-                          ("drjit llvm float32", drjit_runs(points, u))):
+    for backend, runs, timer in (("numpy float64", numpy_runs(points, u), timing.time_host),
+                                 ("drjit llvm float32", drjit_runs(points, u),
+                                  timing.time_kernel)):
         for name, fn in runs.items():
-            seconds = median_time(fn, args.repeats)
+            seconds = median_time(fn, args.repeats, timer=timer)
             rows.append({"backend": backend, "case": name, "seconds": seconds,
                          "samples_per_second": n / seconds})
             print(f"{backend:20s} {name:26s} {seconds * 1e3:9.1f} ms  {n / seconds / 1e6:8.2f} M/s")
