@@ -14,7 +14,10 @@ Parameters:
   (1 / emitters) x (its area / its emitter's area), then a direction inside it uniformly
   in solid angle. Where float32 cannot be trusted (a solid angle outside the measured
   range of ``sampling.spherical_*.solid_angle_trusted``) that primitive is sampled by area
-  instead, with the matching density, so the estimator stays unbiased.
+  instead, with the matching density, so the estimator stays unbiased. What the
+  integrator knows of each shape is its record in ``sampling.light_shapes`` (the shapes
+  it takes, sampler, solid angle, trusted range, densities); it traces the records of
+  the shapes a scene has and selects per lane by kind, so a new shape is a new record.
 - ``emitter_samples``, ``bsdf_samples`` (default 1 each), ``hide_emitters`` (default
   false): as in Mitsuba's ``direct``; both 0 renders only the emission seen directly,
   drawing nothing from the sampler but the camera sample (what the pattern scenes need:
@@ -32,9 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..sampling import spherical_rectangle as srect
-from ..sampling import spherical_triangle as stri
-from ..sampling import vector_math as vm
+from ..sampling import light_shapes
 from ..sequences.hashing import check_int
 from ..tracing import render_guard
 
@@ -59,11 +60,12 @@ def _mis(a, b):
 def extract_light_primitives(scene) -> dict:
     """Host-side arrays describing every light primitive of ``scene``.
 
-    Returns numpy arrays: kind (0 triangle, 1 rectangle), p0/e1/e2 (float64 (P, 3); a
-    triangle is p0, p0+e1, p0+e2, a rectangle p0 + s e1 + t e2), prob (selection
-    probability), and per emitter registry id the
-    index of its first primitive (``first_of_id``, -1 if none) and whether it is a
-    rectangle (``rect_of_id``).
+    Each emitter shape goes to the first record of ``sampling.light_shapes.LIGHT_SHAPES``
+    that claims it. Returns numpy arrays: kind (the record's kind_id: 0 triangle, 1
+    rectangle), p0/e1/e2 (float64 (P, 3); a triangle is p0, p0+e1, p0+e2, a rectangle
+    p0 + s e1 + t e2), prob (selection probability), emitter_id, normal, and per emitter
+    registry id the index of its first primitive (``first_of_id``, -1 if none) and
+    whether all its Mitsuba faces are one primitive (``single_of_id``: a rectangle).
     """
     import drjit as dr
     import mitsuba as mi
@@ -76,59 +78,40 @@ def extract_light_primitives(scene) -> dict:
                         - {s.emitter().class_name() for s in lit})
         raise ValueError(
             "lowdisc_direct: light_sampling='solid_angle' supports area emitters on "
-            "triangle meshes and rectangles; this scene also has emitters without a shape "
+            f"{light_shapes.supported()}; this scene also has emitters without a shape "
             f"({', '.join(others) or 'e.g. environment or point lights'}); use "
             "light_sampling='area'")
     kinds, p0s, e1s, e2s, probs, ids, normals = [], [], [], [], [], [], []
-    first_of = {}
+    first_of, single_of = {}, {}
     for shape in lit:
         emitter = shape.emitter()
         eid = int(dr.reinterpret_array(mi.UInt32, mi.EmitterPtr(emitter))[0])
-        first_of[eid] = len(kinds)
-        kind = int(shape.shape_type())
-        if not shape.is_mesh() or kind not in (int(mi.ShapeType.Mesh),
-                                                int(mi.ShapeType.Rectangle)):
+        record = light_shapes.claiming(shape)
+        if record is None:
             raise ValueError(
                 "lowdisc_direct: light_sampling='solid_angle' supports area emitters on "
-                f"triangle meshes and rectangles, not on {shape.id() or 'a shape'} of type "
-                f"{mi.ShapeType(kind).name} (use light_sampling='area')")
+                f"{light_shapes.supported()}, not on {shape.id() or 'a shape'} of type "
+                f"{mi.ShapeType(int(shape.shape_type())).name} (use light_sampling='area')")
         _require_uniform_radiance(shape)
-        v = np.array(shape.vertex_positions_buffer(), dtype=np.float64).reshape(-1, 3)
-        f = np.array(shape.faces_buffer(), dtype=np.int64).reshape(-1, 3)
-        flip = -1.0 if shape.has_flipped_normals() else 1.0
-        face_n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]) * flip
-        face_n /= np.maximum(np.linalg.norm(face_n, axis=1, keepdims=True), 1e-300)
-        if kind == int(mi.ShapeType.Rectangle):
-            # Mitsuba 3.9 meshes a rectangle as 4 vertices, 2 triangles: v0 + s ex + t ey.
-            corner, ex, ey = v[0], v[1] - v[0], v[2] - v[0]
-            if not np.allclose(v[3], corner + ex + ey, atol=1e-6 * np.abs(v).max()) or \
-                    abs(np.dot(ex, ey)) > 1e-5 * np.linalg.norm(ex) * np.linalg.norm(ey):
-                raise ValueError("lowdisc_direct: a sheared rectangle emitter is not a "
-                                 "rectangle; solid-angle sampling needs perpendicular edges")
-            kinds.append(1), p0s.append(corner), e1s.append(ex), e2s.append(ey)
-            probs.append(1.0 / len(emitters)), ids.append(eid)
-            normals.append(face_n[0])
-            continue
-        a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-        area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
-        share = area / area.sum()
-        kinds += [0] * len(f)
-        p0s += list(a)
-        e1s += list(b - a)
-        e2s += list(c - a)
-        probs += list(share / len(emitters))
-        ids += [eid] * len(f)
-        normals += list(face_n)
+        prims = record.primitives(shape)
+        first_of[eid], single_of[eid] = len(kinds), record.single_primitive
+        kinds += [record.kind_id] * len(prims.share)
+        p0s += list(prims.p0)
+        e1s += list(prims.e1)
+        e2s += list(prims.e2)
+        probs += list(prims.share / len(emitters))
+        ids += [eid] * len(prims.share)
+        normals += list(prims.normal)
     max_id = max(first_of)
     first_of_id = np.full(max_id + 1, -1, dtype=np.int64)
-    rect_of_id = np.zeros(max_id + 1, dtype=np.int64)
+    single_of_id = np.zeros(max_id + 1, dtype=np.int64)
     for eid, first in first_of.items():
         first_of_id[eid] = first
-        rect_of_id[eid] = kinds[first] == 1
+        single_of_id[eid] = single_of[eid]
     return {"kind": np.array(kinds), "p0": np.array(p0s), "e1": np.array(e1s),
             "e2": np.array(e2s), "prob": np.array(probs),
             "emitter_id": np.array(ids), "normal": np.array(normals), "first_of_id": first_of_id,
-            "rect_of_id": rect_of_id}
+            "single_of_id": single_of_id}
 
 
 def _require_uniform_radiance(shape) -> None:
@@ -184,23 +167,27 @@ def make_integrator_class():
                                  "light_sampling='area' in scalar variants")
 
         def _device_lights(self, scene):
-            """Device arrays of the scene's light primitives. The geometry is read again at
-            every render (a render traces ``sample`` once), so lights moved through
-            mi.traverse are followed, but the device arrays are rebuilt only when it
-            changed: fresh tiny arrays land at other alignments, which Dr.Jit writes into
-            the kernel, so rebuilding them every render recompiled the kernel every render."""
+            """Device arrays of the scene's light primitives, and the records of the shapes
+            it has (``shapes``, in registry order: a kernel traces only theirs). The
+            geometry is read again at every render (a render traces ``sample`` once), so
+            lights moved through mi.traverse are followed, but the device arrays are
+            rebuilt only when it changed: fresh tiny arrays land at other alignments,
+            which Dr.Jit writes into the kernel, so rebuilding them every render
+            recompiled the kernel every render."""
             host = extract_light_primitives(scene)
+            present = {int(k) for k in host["kind"]}
+            shapes = tuple(s for s in light_shapes.LIGHT_SHAPES if s.kind_id in present)
             cached = getattr(self, "_lights_cache", None)
             if cached is not None and cached[0].keys() == host.keys() and all(
-                    np.array_equal(cached[0][k], host[k]) for k in host):
+                    np.array_equal(cached[0][k], host[k]) for k in host) \
+                    and cached[1]["shapes"] == shapes:
                 return cached[1]
             dev = {"kind": mi.UInt32(host["kind"].astype(np.uint32)),
                    "first": mi.Int32(host["first_of_id"].astype(np.int32)),
-                   "rect": mi.UInt32(host["rect_of_id"].astype(np.uint32)),
-                   "dist": mi.DiscreteDistribution(mi.Float(host["prob"]))}
-            dev["emitter"] = mi.UInt32(host["emitter_id"].astype(np.uint32))
-            # which kinds occur (0 triangle, 1 rectangle): a kernel traces only their maps
-            dev["kinds"] = tuple(sorted({int(k) for k in host["kind"]}))
+                   "single": mi.UInt32(host["single_of_id"].astype(np.uint32)),
+                   "dist": mi.DiscreteDistribution(mi.Float(host["prob"])),
+                   "emitter": mi.UInt32(host["emitter_id"].astype(np.uint32)),
+                   "shapes": shapes}
             for name in ("p0", "e1", "e2", "normal"):
                 a = host[name].astype(np.float32)
                 dev[name] = [mi.Float(a[:, k]) for k in range(3)]
@@ -211,40 +198,41 @@ def make_integrator_class():
         def _hit_primitive(lights, eid, first, hit, active):
             """Light primitive index of a surface hit on an emitter (a rectangle is one
             primitive although Mitsuba meshes it as two triangles)."""
-            rect = dr.gather(mi.UInt32, lights["rect"], eid, active) != 0
-            return mi.UInt32(first) + dr.select(rect, 0, hit.prim_index)
+            single = dr.gather(mi.UInt32, lights["single"], eid, active) != 0
+            return mi.UInt32(first) + dr.select(single, 0, hit.prim_index)
 
         @staticmethod
         def _gather_vec(cols, index):
             return mi.Vector3f(*(dr.gather(mi.Float, c, index) for c in cols))
 
-        def _primitive_pdf(self, lights, index, x, hit_point, kind, active):
+        def _primitive(self, lights, index, active):
+            """(kind, p0, e1, e2, selection probability) of light primitive ``index``."""
+            return (dr.gather(mi.UInt32, lights["kind"], index, active),
+                    *(self._gather_vec(lights[k], index) for k in ("p0", "e1", "e2")),
+                    dr.gather(mi.Float, lights["dist"].pmf, index, active))
+
+        @staticmethod
+        def _per_kind(lights, kind, compute):
+            """``compute(shape)`` (a value or a tuple of them) for each shape of the scene,
+            each lane taking its own primitive's kind's: every shape's code is traced,
+            and only those the scene has."""
+            result = None
+            for shape in lights["shapes"]:
+                value = compute(shape)
+                if result is None:
+                    result = value
+                    continue
+                is_kind = kind == shape.kind_id
+                result = (tuple(dr.select(is_kind, v, r) for v, r in zip(value, result))
+                          if isinstance(value, tuple) else dr.select(is_kind, value, result))
+            return result
+
+        def _primitive_pdf(self, lights, index, x, hit_point, active):
             """Density (solid angle, selection included) of the light technique for the
             direction from x to hit_point on primitive ``index``."""
-            p0 = self._gather_vec(lights["p0"], index)
-            e1 = self._gather_vec(lights["e1"], index)
-            e2 = self._gather_vec(lights["e2"], index)
-            prob = dr.gather(mi.Float, lights["dist"].pmf, index, active)
-            double = vm.is_double(x.x)
-            is_rect = kind == 1
-            # each kind's solid angle and the precision rule its sampler applies
-            omega = trusted = None
-            if 0 in lights["kinds"]:
-                omega = stri.spherical_triangle_solid_angle(p0 - x, p0 + e1 - x, p0 + e2 - x)
-                trusted = stri.solid_angle_trusted(omega, double)
-            if 1 in lights["kinds"]:
-                om_rect = srect.spherical_rectangle_solid_angle(p0, e1, e2, x)
-                tr_rect = srect.solid_angle_trusted(om_rect, double)
-                omega = om_rect if omega is None else dr.select(is_rect, om_rect, omega)
-                trusted = tr_rect if trusted is None else dr.select(is_rect, tr_rect, trusted)
-            n2 = dr.cross(e1, e2)
-            area = dr.norm(n2) * dr.select(is_rect, 1.0, 0.5)
-            d = hit_point - x
-            dist2 = dr.squared_norm(d)
-            cos_l = dr.abs(dr.dot(dr.normalize(n2), dr.normalize(d)))
-            area_pdf = dr.select(cos_l > 0, dist2 / (area * cos_l), 0.0)
-            sa_pdf = dr.select(omega > 0, 1.0 / omega, 0.0)
-            pdf = dr.select(trusted & (omega > 0), sa_pdf, area_pdf)
+            kind, p0, e1, e2, prob = self._primitive(lights, index, active)
+            pdf = self._per_kind(lights, kind,
+                                 lambda shape: shape.pdf(p0, e1, e2, x, hit_point))
             return dr.select(active, prob * pdf, 0.0)
 
         def _sample_light(self, scene, lights, si, sampler, active):
@@ -258,24 +246,10 @@ def make_integrator_class():
             """
             index, _ = lights["dist"].sample_reuse(sampler.next_1d(active), active)
             u = sampler.next_2d(active)
-            kind = dr.gather(mi.UInt32, lights["kind"], index, active)
-            p0 = self._gather_vec(lights["p0"], index)
-            e1 = self._gather_vec(lights["e1"], index)
-            e2 = self._gather_vec(lights["e2"], index)
+            kind, p0, e1, e2, prob = self._primitive(lights, index, active)
             x = si.p
-            # Trace the map of each kind the scene has; a lane of a mixed scene takes its
-            # primitive's result.
-            found = []
-            if 0 in lights["kinds"]:
-                found.append(stri.sample_triangle(p0, p0 + e1, p0 + e2, x, u)[:3])
-            if 1 in lights["kinds"]:
-                found.append(srect.sample_rectangle(p0, e1, e2, x, u)[:3])
-            direction, pdf, dist = found[0]
-            if len(found) == 2:
-                is_rect = kind == 1
-                direction, pdf, dist = (dr.select(is_rect, r, t)
-                                        for t, r in zip(found[0], found[1]))
-            prob = dr.gather(mi.Float, lights["dist"].pmf, index, active)
+            direction, pdf, dist = self._per_kind(
+                lights, kind, lambda shape: tuple(shape.sample(p0, e1, e2, x, u)[:3]))
             ok = active & (pdf > 0) & (dist > 0) & dr.all(dr.isfinite(direction))
             point = x + direction * dist
             ok &= ~scene.ray_test(si.spawn_ray_to(point), ok)
@@ -346,8 +320,7 @@ def make_integrator_class():
                     if lights is not None:
                         first = dr.gather(mi.Int32, lights["first"], eid, has_em)
                         idx = self._hit_primitive(lights, eid, first, hit, has_em)
-                        kind = dr.gather(mi.UInt32, lights["kind"], idx, has_em)
-                        lpdf = self._primitive_pdf(lights, idx, si.p, hit.p, kind, has_em)
+                        lpdf = self._primitive_pdf(lights, idx, si.p, hit.p, has_em)
                     else:
                         ds = mi.DirectionSample3f(scene, hit, si)
                         lpdf = scene.pdf_emitter_direction(si, ds, has_em & ~delta)

@@ -6,6 +6,8 @@
 - ``polygon_irradiance``: Lambert's closed form for the irradiance from a polygon (exact
   references for the plane-under-a-light scenes).
 - ``vector_math``: the float and vector operations numpy and Dr.Jit spell differently.
+- ``light_shapes``: one record per light shape (triangle, rectangle) built on the two
+  samplers, which ``lowdisc_direct`` loops over; its densities are Dr.Jit kernel code.
 
 Every sampling function runs on numpy arrays (float64, vectors on the last axis) and, by
 the same code, on Dr.Jit arrays (``Array3f``/``mi.Vector3f``, ``Point2f``) inside Mitsuba
