@@ -210,7 +210,8 @@ def test_unknown_property_is_an_error():
 
 def test_set_sample_count_refuses_a_float():
     s = load("sobol", sample_count=16)
-    with pytest.raises(ValueError, match="sample_count must be an integer >= 1, got 4.0"):
+    with pytest.raises(ValueError, match=r"sobol sampler: sample_count must be an integer "
+                       r"in 1\.\.4294967296 \(2\^32\), got 4\.0"):
         s.set_sample_count(4.0)
 
 
