@@ -20,49 +20,45 @@ Two forms of every family, computed by the same code:
 
 - ``points(name, n, dim, scramble, seed)``: the classic n x dim point set (numpy, float64 in
   [0, 1)), for analysis and tests.
-- the per-pixel form that the Mitsuba samplers use. Each family module that backs a
-  sampler defines ``SCRAMBLES`` (accepted values), ``DEFAULT_SCRAMBLE`` (the best choice
-  for rendering), ``EXTENSIBLE`` (True for sequences, False for point sets that depend on
-  n), ``check_count(n, **params) -> n`` (validates a per-pixel sample count, raising
-  ValueError that names the parameter and the allowed values), and
-  ``pixel_words(j, pair, n, scramble, key, *, capacity=None, pixel=0, pixels=1,
-  base=None, **params) -> (w0, w1)``: the two 32-bit words (binary fractions) of dimension pair ``pair`` of
-  sample ``j`` of a pixel whose seed word is ``key``, in a pixel of ``n`` samples
-  (``capacity`` >= n bounds the sample indices of sequences that a pixel may extend into,
-  e.g. in progressive rendering; point sets have j < n). Pair 0 is the position in the
-  pixel; later pairs must be decorrelated from it and from each other (each module
-  documents how). ``j``, ``pair``, ``key`` and ``pixel`` are numpy uint32 arrays or Dr.Jit
-  UInt32 arrays (``pair`` and ``pixel`` may also be Python ints); the result is of the
-  same kind. ``arrays.to_float32`` turns words into kernel floats in [0, 1). ``pixels``
-  (a host int) is the number of pixels in the wavefront, for families whose unrandomised
-  form reads a table of the whole image (gfsr); ``base``, if given, replaces the
-  computation of the unscrambled base point words by a function of the index (a look-up
-  table of the family's ``base_words``, see ``base_table_length``).
+- the per-pixel form that the Mitsuba samplers use (``pixel_words`` and its helpers), for
+  the families that back a sampler. The contract each module fulfils is
+  ``families.PixelForm`` (and ``BaseTable``); what a family claims beyond its functions
+  (count limit, nets at powers of two, plugin properties, tables) is its ``Family`` record.
 
-  With ``scramble == "none"`` the result is deterministic and follows the paper: a
-  *sequence* (sobol, gfsr, halton) gives pixel number ``pixel`` the next consecutive
-  block of one global sequence (the paper's Table 3 discrepancies are reproduced only this
-  way: each pixel took the next N points), while a *point set* (lattice, hammersley) gives
-  every pixel the same N points.
+The registry (``families``) is the one list of families: ``NAMES``, ``SAMPLER_NAMES``, the
+Mitsuba plugins and the study's lists all read it. ``NAMES`` and ``SAMPLER_NAMES`` include
+a family registered at run time (``register(Family(...))``) as soon as it is registered,
+the plugins from the next ``lowdisc.register()``, lists made at import (the study's) if it
+was registered before they were imported.
 """
 
 from __future__ import annotations
 
-import importlib
-
 import numpy as np
 
-NAMES = ("sobol", "gfsr", "lattice", "hammersley", "halton", "random", "jittered")
-_MODULE = {"sobol": "sobol", "gfsr": "gfsr", "lattice": "lattice",
-           "hammersley": "hammersley", "halton": "halton",
-           "random": "pseudorandom", "jittered": "jittered"}
+from . import families
+from .families import (BaseTable, Family, OwnTable, PixelForm, Points, Property,  # noqa: F401
+                       register)
+
+
+def __getattr__(attr: str):
+    # NAMES and SAMPLER_NAMES are read from the registry on every access, so that they
+    # include the families registered since import
+    if attr == "NAMES":
+        return families.names()
+    if attr == "SAMPLER_NAMES":
+        return families.names(sampler=True)
+    raise AttributeError(f"module {__name__!r} has no attribute {attr!r}")
+
+
+def record(name: str) -> Family:
+    """The registry record of sequence family ``name``."""
+    return families.get(name)
 
 
 def family(name: str):
-    """The module that implements sequence ``name``."""
-    if name not in _MODULE:
-        raise ValueError(f"unknown sequence {name!r}; choose one of {', '.join(NAMES)}")
-    return importlib.import_module(f"{__name__}.{_MODULE[name]}")
+    """The module that implements sequence ``name`` (its record's ``impl``)."""
+    return families.get(name).impl
 
 
 def points(name: str, n: int, dim: int = 2, scramble: str = "none", seed: int = 0,
