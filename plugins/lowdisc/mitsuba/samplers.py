@@ -1,9 +1,12 @@
-"""Mitsuba 3 ``Sampler`` plugins for every lowdisc sequence: ``sobol``, ``gfsr``,
-``lattice``, ``hammersley``, ``halton``.
+"""Mitsuba 3 ``Sampler`` plugins for every sampler family registered in
+``lowdisc.sequences`` (``sobol``, ``gfsr``, ``lattice``, ``hammersley``, ``halton``, and
+any registered since: ``SAMPLER_TYPES``).
 
 The sequence math lives in ``lowdisc.sequences``; this module only adapts a family's
 per-pixel form (``pixel_words(j, pair, n, scramble, key)``) to Mitsuba's calling
-convention. Samples are pure functions of (pixel key, sample index j, dimension pair): no
+convention, and takes everything family-specific (plugin properties, count limit, the
+power-of-two warning, tables) from the family's registry record, so one sampler class
+serves every family. Samples are pure functions of (pixel key, sample index j, dimension pair): no
 per-lane state is stored, so in JIT variants the sampler traces into the renderer's fused
 kernel at the cost of a few integer operations.
 
@@ -37,74 +40,24 @@ from __future__ import annotations
 import math
 import numbers
 
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
 from .. import sequences
 from ..sequences import arrays, hashing
 
-SAMPLER_TYPES = ("sobol", "gfsr", "lattice", "hammersley", "halton")
 
-# Family-specific properties: name -> parser of the XML/dict value into the Python value
-# passed to the family's functions. Each parser names the plugin, the parameter and what it
-# accepts; integers follow the package's one rule (hashing.check_int: 3.7, 3.0, True and
-# "3" are refused, never truncated or converted). Ranges that depend on other parameters
-# (a lattice generator coprime with N, a gfsr delay below the trinomial's period) are
-# checked by the family's check_count, whose message _read_properties prefixes with the
-# plugin's name.
-
-_TRINOMIAL_FORM = "two integers 'p,q' (e.g. '98,27')"
-
-
-def _parse_trinomial(value):
-    if isinstance(value, str):
-        parts = value.replace(",", " ").split()
-        if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
-            raise ValueError(f"gfsr sampler: trinomial must be {_TRINOMIAL_FORM}, "
-                             f"got {value!r}")
-        return (int(parts[0]), int(parts[1]))
-    try:
-        parts = tuple(value)
-    except TypeError:
-        parts = ()
-    if len(parts) != 2:
-        raise ValueError(f"gfsr sampler: trinomial must be {_TRINOMIAL_FORM}, got {value!r}")
-    return tuple(hashing.check_int(v, "gfsr sampler: trinomial entry", 1) for v in parts)
-
-
-def _parse_delay(value):
-    # the upper bound (the period 2^p - 1 of the trinomial) is gfsr.check_count's
-    return hashing.check_int(value, "gfsr sampler: delay", 1,
-                             what=" below the trinomial's period 2^p - 1 (default 100 p + 1)")
-
-
-def _parse_generator(value):
-    # coprimality with N (the sample count, or max_sample_count) is lattice.check_count's
-    return hashing.check_int(value, "lattice sampler: generator", 1,
-                             what=" coprime with the lattice size N")
-
-
-def _parse_criterion(value):
-    choices = sequences.family("lattice").CRITERIA
-    if not isinstance(value, str) or value not in choices:
-        raise ValueError(f"lattice sampler: criterion must be one of "
-                         f"{', '.join(map(repr, choices))}; got {value!r}")
-    return value
-
-
-_FAMILY_PROPERTIES = {
-    "lattice": {"generator": _parse_generator, "criterion": _parse_criterion},
-    "gfsr": {"trinomial": _parse_trinomial, "delay": _parse_delay},
-}
-
-# The largest per-pixel set size (sample_count, max_sample_count) each family's
-# check_count accepts, by module constant (a test checks them against check_count).
-_COUNT_LIMITS = {"sobol": ("hashing", "MAX_COUNT"), "halton": ("hashing", "MAX_COUNT"),
-                 "hammersley": ("hammersley", "MAX_COUNT"),
-                 "lattice": ("lattice", "MAX_POINTS"), "gfsr": ("gfsr", "MAX_CAPACITY")}
+def __getattr__(attr: str):
+    # read from the registry on every access: it includes families registered at run time
+    if attr == "SAMPLER_TYPES":
+        return sequences.SAMPLER_NAMES
+    raise AttributeError(f"module {__name__!r} has no attribute {attr!r}")
 
 
 def count_limit(name: str) -> int:
     """The largest sample_count / max_sample_count sampler ``name`` accepts."""
-    module, attr = _COUNT_LIMITS[name]
-    return int(getattr(hashing if module == "hashing" else sequences.family(module), attr))
+    return sequences.record(name).count_limit
 
 
 def _power_text(n: int) -> str:
@@ -129,42 +82,37 @@ MULTIPASS_MESSAGE = (
     "sampler's sample_offset forward between passes.")
 
 
-def _read_properties(name: str, props) -> dict:
-    """Validated construction parameters of sampler ``name`` from Mitsuba Properties.
+def _read_properties(family: sequences.Family, props) -> dict:
+    """Validated construction parameters of a sampler of ``family`` from Mitsuba Properties.
 
     Every error names the plugin, the parameter and what it accepts. Values are read
     untyped (Properties holds what the dict or XML gave: an XML ``<float>`` is a float) and
-    checked here, so a float, string or NaN never reaches an int() or a comparison."""
-    family = sequences.family(name)
+    checked here, so a float, string or NaN never reaches an int() or a comparison.
+    Integers follow the package's one rule (hashing.check_int: 3.7, 3.0, True and "3" are
+    refused, never truncated or converted)."""
+    name = family.name
 
     def get(key, default):
         return props[key] if key in props else default
 
-    limit = count_limit(name)
+    limit = family.count_limit
     count = hashing.check_int(get("sample_count", 4), f"{name} sampler: sample_count", 1,
                               limit, what=_power_text(limit))
-    scramble = get("scramble", family.DEFAULT_SCRAMBLE)
-    if not isinstance(scramble, str) or scramble not in family.SCRAMBLES:
+    scramble = get("scramble", family.default_scramble)
+    if not isinstance(scramble, str) or scramble not in family.scrambles:
         raise ValueError(f"{name} sampler: scramble must be one of "
-                         f"{', '.join(map(repr, family.SCRAMBLES))}; got {scramble!r}")
+                         f"{', '.join(map(repr, family.scrambles))}; got {scramble!r}")
     # the seed is hashed as one 32-bit word: larger values would wrap
     seed = hashing.check_int(get("seed", 0), f"{name} sampler: seed", 0, 2 ** 32 - 1,
                              what=" (a 32-bit word)")
-    params = {}
-    for key, parse in _FAMILY_PROPERTIES.get(name, {}).items():
-        if key in props:
-            params[key] = parse(props[key])
-    table = get("table", name == "gfsr")
+    params = {p.name: p.parse(props[p.name], f"{name} sampler: {p.name}")
+              for p in family.properties if p.name in props}
+    table = get("table", family.own_table is not None)
     if not isinstance(table, bool):
         raise ValueError(f"{name} sampler: table must be a boolean, got {table!r}")
-    if name == "gfsr" and not table:
-        raise ValueError("gfsr sampler: table must be true: a GFSR word depends on the "
-                         "words before it, so kernels read the sequence from a table "
-                         "(random access by jump-ahead exists on the host only)")
-    # gfsr's unrandomised form reads one stream for the whole image (512 MiB at 512x512,
-    # 256 spp), so its default bound is its stream limit.
-    table_max_mb = _parse_table_max_mb(
-        name, get("table_max_mb", 1024.0 if name == "gfsr" else 256.0))
+    if family.own_table is not None and not table:
+        raise ValueError(f"{name} sampler: table must be true: {family.own_table.why}")
+    table_max_mb = _parse_table_max_mb(name, get("table_max_mb", family.table_max_mb))
     capacity = hashing.check_int(get("max_sample_count", 0), f"{name} sampler: "
                                  "max_sample_count", 0, limit,
                                  what=f"{_power_text(limit)} (0: the sample count)")
@@ -175,297 +123,324 @@ def _read_properties(name: str, props) -> dict:
     # below the trinomial's period): the family's own check, named after the plugin
     for size in (count, capacity) if capacity else (count,):
         try:
-            family.check_count(int(size), **params)
+            family.impl.check_count(int(size), **params)
         except ValueError as err:
             raise ValueError(f"{name} sampler: {err}") from None
-    if table and name != "gfsr":
-        family.base_table_length(int(count), scramble, None, 1, **params)  # validates
+    if table and family.own_table is None:
+        family.impl.base_table_length(int(count), scramble, None, 1, **params)  # validates
     return {"sample_count": int(count), "scramble": scramble, "base_seed": int(seed),
             "params": params, "capacity": int(capacity), "table": bool(table),
             "table_max_mb": float(table_max_mb)}
 
 
-def make_sampler_class(name: str):
-    """The Sampler subclass of family ``name`` for the active Mitsuba variant."""
-    import drjit as dr
-    import mitsuba as mi
+class LowdiscSampler:
+    """The sampler of every lowdisc family; ``family`` (a ``sequences.Family``) says which.
 
-    if name not in SAMPLER_TYPES:
-        raise ValueError(f"unknown lowdisc sampler {name!r}; choose one of "
-                         f"{', '.join(SAMPLER_TYPES)}")
-    family = sequences.family(name)
-    jit = dr.is_jit_v(mi.Float)
+    Mitsuba's ``Sampler`` is another class in every variant, and nanobind lets a Python
+    class derive from one bound class only (no mixins), so this class is not itself a
+    Sampler: ``sampler_class`` puts its methods on the active variant's ``mi.Sampler``
+    (once per variant), then derives one class per family that only sets ``family``. For
+    the same reason the methods never call ``super()``: they reach the C++ base as
+    ``self._mitsuba_base``, that variant's ``mi.Sampler``.
+    """
 
-    class LowdiscSampler(mi.Sampler):
-        __doc__ = f"lowdisc ``{name}`` sampler (see lowdisc.mitsuba.samplers)."
-        family_name = name
+    family: sequences.Family   # set on each family's class
+    _mitsuba_base = None       # the variant's mi.Sampler
+    _jit = False               # whether that variant is a JIT one
 
-        def __init__(self, props=None, config=None):
-            props = mi.Properties() if props is None else props
-            super().__init__(props)
+    def __init__(self, props=None, config=None):
+        props = mi.Properties() if props is None else props
+        self._mitsuba_base.__init__(self, props)
+        self._in_base = False
+        self.config = dict(config) if config is not None else \
+            _read_properties(self.family, props)
+        self.sample_offset = 0
+        self._pixel_key = None
+        self._index = None
+        self._dim = None
+        self._pixel = None
+        self._pixels = 1
+        self._static_dim = None
+        self.set_sample_count(self.config["sample_count"])
+
+    # -- configuration ---------------------------------------------------------
+    @property
+    def scramble(self) -> str:
+        return self.config["scramble"]
+
+    def _label(self) -> str:
+        return f"{self.family.name} sampler"
+
+    def capacity(self) -> int:
+        """The largest sample index + 1 a pixel may use (fixes the index shuffles)."""
+        need = self.sample_offset + self.sample_count()
+        if self.config["capacity"]:
+            if need > self.config["capacity"]:
+                raise ValueError(
+                    f"{self._label()}: sample_offset + sample_count = {need} exceeds "
+                    f"max_sample_count = {self.config['capacity']}")
+            return self.config["capacity"]
+        return need
+
+    # Python code that calls seed() or set_sample_count() reaches these overrides
+    # directly, and their base call goes through Mitsuba's binding, which dispatches to
+    # the Python override once more (Mitsuba's C++ calls them once). _base_call marks
+    # that inner call, which then only updates the C++ base.
+    def _base_call(self, method, *args):
+        self._in_base = True
+        try:
+            getattr(self._mitsuba_base, method)(self, *args)
+        finally:
             self._in_base = False
-            self.config = dict(config) if config is not None else _read_properties(name, props)
-            self.sample_offset = 0
-            self._pixel_key = None
-            self._index = None
-            self._dim = None
-            self._pixel = None
-            self._pixels = 1
-            self._static_dim = None
-            self.set_sample_count(self.config["sample_count"])
 
-        # -- configuration ---------------------------------------------------------
-        @property
-        def scramble(self) -> str:
-            return self.config["scramble"]
+    def set_sample_count(self, spp):
+        if self._in_base:
+            return self._mitsuba_base.set_sample_count(self, spp)
+        family = self.family
+        limit = family.count_limit
+        spp = hashing.check_int(spp, f"{self._label()}: sample_count", 1, limit,
+                                what=_power_text(limit))
+        count = family.impl.check_count(spp, **self.config["params"])
+        if count != spp:
+            mi.Log(mi.LogLevel.Warn, f"{self._label()}: sample count {spp} is not "
+                   f"supported, rounding to {count}")
+        elif family.net_at_powers_of_two and count & (count - 1):
+            mi.Log(mi.LogLevel.Warn, f"{self._label()}: {count} samples per pixel is not a "
+                   "power of two, so a pixel's samples do not form a (0, m, 2)-net")
+        self._base_call("set_sample_count", count)
 
-        def capacity(self) -> int:
-            """The largest sample index + 1 a pixel may use (fixes the index shuffles)."""
-            need = self.sample_offset + self.sample_count()
-            if self.config["capacity"]:
-                if need > self.config["capacity"]:
-                    raise ValueError(
-                        f"{name} sampler: sample_offset + sample_count = {need} exceeds "
-                        f"max_sample_count = {self.config['capacity']}")
-                return self.config["capacity"]
-            return need
+    def set_max_sample_count(self, count: int) -> None:
+        """Fix the largest number of samples a pixel will use (0: the sample count).
 
-        # Python code that calls seed() or set_sample_count() reaches these overrides
-        # directly, and their super() call goes through Mitsuba's binding, which
-        # dispatches to the Python override once more (Mitsuba's C++ calls them once).
-        # _base_call marks that inner call, which then only updates the C++ base.
-        def _base_call(self, method, *args):
-            self._in_base = True
-            try:
-                getattr(super(), method)(*args)
-            finally:
-                self._in_base = False
+        Sequences fix their index shuffles by it, so every prefix read in later passes
+        continues the same randomised sequence; a point set becomes a set of ``count``
+        points read in table order (the paper's proposal for adaptive sampling).
+        """
+        limit = self.family.count_limit
+        count = hashing.check_int(count, f"{self._label()}: max_sample_count", 0, limit,
+                                  what=_power_text(limit))
+        if count:
+            self.family.impl.check_count(int(count), **self.config["params"])
+        self.config["capacity"] = int(count)
 
-        def set_sample_count(self, spp):
-            if self._in_base:
-                return super().set_sample_count(spp)
-            limit = count_limit(name)
-            spp = hashing.check_int(spp, f"{name} sampler: sample_count", 1, limit,
-                                    what=_power_text(limit))
-            count = family.check_count(spp, **self.config["params"])
-            if count != spp:
-                mi.Log(mi.LogLevel.Warn, f"{name} sampler: sample count {spp} is not "
-                       f"supported, rounding to {count}")
-            elif name in ("sobol", "hammersley") and count & (count - 1):
-                mi.Log(mi.LogLevel.Warn, f"{name} sampler: {count} samples per pixel is not "
-                       "a power of two, so a pixel's samples do not form a (0, m, 2)-net")
-            self._base_call("set_sample_count", count)
+    def set_sample_offset(self, offset: int) -> None:
+        """Start every pixel at sample index ``offset`` (passes, progressive rendering)."""
+        offset = hashing.check_int(offset, f"{self._label()}: sample_offset", 0)
+        if offset and not self.family.extensible and not self.config["capacity"]:
+            extensible = [n for n in sequences.SAMPLER_NAMES
+                          if sequences.record(n).extensible]
+            raise ValueError(f"{self._label()}: a {self.family.name} point set is fixed by "
+                             "its sample count and cannot be extended by sample_offset "
+                             "unless max_sample_count fixes the set (then it is read in "
+                             f"table order); the sequences ({', '.join(extensible)}) "
+                             "extend freely")
+        self.sample_offset = int(offset)
 
-        def set_max_sample_count(self, count: int) -> None:
-            """Fix the largest number of samples a pixel will use (0: the sample count).
+    def set_size(self) -> int:
+        """Points of the per-pixel point set (point sets) or sample count (sequences)."""
+        if not self.family.extensible and self.config["capacity"]:
+            return self.config["capacity"]
+        return self.sample_count()
 
-            Sequences fix their index shuffles by it, so every prefix read in later passes
-            continues the same randomised sequence; a point set becomes a set of ``count``
-            points read in table order (the paper's proposal for adaptive sampling).
-            """
-            limit = count_limit(name)
-            count = hashing.check_int(count, f"{name} sampler: max_sample_count", 0, limit,
-                                      what=_power_text(limit))
-            if count:
-                family.check_count(int(count), **self.config["params"])
-            self.config["capacity"] = int(count)
+    def seed_lanes(self, seed, pixel, index, pixels: int) -> None:
+        """Seed a wavefront laid out by the caller: lane i is sample ``index[i]`` of pixel
+        ``pixel[i]`` (of ``pixels`` in the image), keyed by ``seed`` (a UInt32 per lane or
+        one value). lowdisc.render's progressive loop uses it to render only the pixels
+        it chooses."""
+        if not self._jit:
+            raise RuntimeError(f"{self._label()}: seed_lanes needs a JIT variant")
+        self._base_call("seed", 0, dr.width(pixel))
+        self._pixel = mi.UInt32(pixel)
+        self._pixels = int(pixels)
+        self._pixel_key = hashing.hash_words(
+            mi.UInt32(seed), dr.opaque(mi.UInt32, self.config["base_seed"]), self._pixel)
+        self._index = mi.UInt32(index)
+        self._dim = dr.opaque(mi.UInt32, 0)
+        self._static_dim = 0
 
-        def set_sample_offset(self, offset: int) -> None:
-            """Start every pixel at sample index ``offset`` (passes, progressive rendering)."""
-            offset = hashing.check_int(offset, f"{name} sampler: sample_offset", 0)
-            if offset and not family.EXTENSIBLE and not self.config["capacity"]:
-                raise ValueError(f"{name} sampler: a {name} point set is fixed by its sample "
-                                 "count and cannot be extended by sample_offset unless "
-                                 "max_sample_count fixes the set (then it is read in table "
-                                 "order); sobol, gfsr and halton extend freely")
-            self.sample_offset = int(offset)
-
-        def set_size(self) -> int:
-            """Points of the per-pixel point set (point sets) or sample count (sequences)."""
-            if not family.EXTENSIBLE and self.config["capacity"]:
-                return self.config["capacity"]
-            return self.sample_count()
-
-        def seed_lanes(self, seed, pixel, index, pixels: int) -> None:
-            """Seed a wavefront laid out by the caller: lane i is sample ``index[i]`` of
-            pixel ``pixel[i]`` (of ``pixels`` in the image), keyed by ``seed`` (a UInt32 per
-            lane or one value). lowdisc.render's progressive loop uses it to render only
-            the pixels it chooses."""
-            if not jit:
-                raise RuntimeError(f"{name} sampler: seed_lanes needs a JIT variant")
-            self._base_call("seed", 0, dr.width(pixel))
-            self._pixel = mi.UInt32(pixel)
-            self._pixels = int(pixels)
-            self._pixel_key = hashing.hash_words(
-                mi.UInt32(seed), dr.opaque(mi.UInt32, self.config["base_seed"]), self._pixel)
-            self._index = mi.UInt32(index)
+    # -- Mitsuba's interface ---------------------------------------------------
+    def seed(self, seed, wavefront_size=0xFFFFFFFF):
+        if self._in_base:
+            return self._mitsuba_base.seed(self, seed, wavefront_size)
+        self._base_call("seed", seed, wavefront_size)
+        base = self.config["base_seed"]
+        if self._jit:
+            size = self.wavefront_size()
+            spp = self.sample_count()
+            lane = dr.arange(mi.UInt32, size)
+            if spp & (spp - 1) == 0:
+                pixel = lane >> int(math.log2(spp))
+            else:
+                pixel = lane // spp
+            s = mi.UInt32(seed)
+            dr.make_opaque(s)
+            self._pixel = pixel
+            self._pixels = max(1, -(-size // spp))
+            # render seed and sampler seed are hashed apart, never added (seed 1 of
+            # render 0 is not seed 0 of render 1); both opaque, so no recompilation
+            self._pixel_key = hashing.hash_words(s, dr.opaque(mi.UInt32, base), pixel)
+            offset = dr.opaque(mi.UInt32, self.sample_offset)
+            self._index = lane - pixel * spp + offset
             self._dim = dr.opaque(mi.UInt32, 0)
             self._static_dim = 0
-
-        # -- Mitsuba's interface ---------------------------------------------------
-        def seed(self, seed, wavefront_size=0xFFFFFFFF):
-            if self._in_base:
-                return super().seed(seed, wavefront_size)
-            self._base_call("seed", seed, wavefront_size)
-            base = self.config["base_seed"]
-            if jit:
-                size = self.wavefront_size()
-                spp = self.sample_count()
-                lane = dr.arange(mi.UInt32, size)
-                if spp & (spp - 1) == 0:
-                    pixel = lane >> int(math.log2(spp))
-                else:
-                    pixel = lane // spp
-                s = mi.UInt32(seed)
-                dr.make_opaque(s)
-                self._pixel = pixel
-                self._pixels = max(1, -(-size // spp))
-                # render seed and sampler seed are hashed apart, never added (seed 1 of
-                # render 0 is not seed 0 of render 1); both opaque, so no recompilation
-                self._pixel_key = hashing.hash_words(s, dr.opaque(mi.UInt32, base), pixel)
-                offset = dr.opaque(mi.UInt32, self.sample_offset)
-                self._index = lane - pixel * spp + offset
-                self._dim = dr.opaque(mi.UInt32, 0)
-                self._static_dim = 0
-            else:
-                _warn_scalar_cost(name)
-                # A pixel re-seeded after only some of its samples means Mitsuba is
-                # rendering in passes: each pass would restart the pixel's sequence (a
-                # point set would sample only a strip of the pixel). Refuse, as in JIT.
-                done = getattr(self, "_advances", 0)
-                if 0 < done < self.sample_count():
-                    raise RuntimeError(MULTIPASS_MESSAGE.format(name=name))
-                self._advances = 0
-                # Scalar variants seed each pixel with a number unique to it: it serves as
-                # the pixel's number (the block of the global sequence in unrandomised mode).
-                self._pixel = hashing.word(int(seed))
-                self._pixels = 1
-                self._pixel_key = hashing.hash_words(int(seed), base)
-                self._index = hashing.word(self.sample_offset)
-                self._dim = 0
-
-        def advance(self):
-            if jit:
-                raise RuntimeError(MULTIPASS_MESSAGE.format(name=name))
-            # (the C++ base only moves counters that lowdisc does not use: not called, so
-            # that advance() from Python moves on one sample, not two)
-            self._index = self._index + 1
+        else:
+            _warn_scalar_cost(self.family.name)
+            # A pixel re-seeded after only some of its samples means Mitsuba is
+            # rendering in passes: each pass would restart the pixel's sequence (a
+            # point set would sample only a strip of the pixel). Refuse, as in JIT.
+            done = getattr(self, "_advances", 0)
+            if 0 < done < self.sample_count():
+                raise RuntimeError(MULTIPASS_MESSAGE.format(name=self.family.name))
+            self._advances = 0
+            # Scalar variants seed each pixel with a number unique to it: it serves as
+            # the pixel's number (the block of the global sequence in unrandomised mode).
+            self._pixel = hashing.word(int(seed))
+            self._pixels = 1
+            self._pixel_key = hashing.hash_words(int(seed), base)
+            self._index = hashing.word(self.sample_offset)
             self._dim = 0
-            self._advances = getattr(self, "_advances", 0) + 1
 
-        # -- look-up tables (the paper's section 5.2) -------------------------------
-        def _base(self):
-            """None, or a function reading the family's base words from a table."""
-            if name == "gfsr":
-                # gfsr's pixel_words always reads its own table; bound it all the same
-                self._check_table_bytes(self.table_bytes())
-                return None
-            if not self.config["table"] or not jit:
-                # Scalar variants generate: a table gives the same samples by definition,
-                # and their per-pixel numbering (Mitsuba's seeds) has no bounded range.
-                return None
-            n, cap = self.set_size(), self.capacity()
-            key = (n, cap, self._pixels if self.scramble == "none" else 1)
-            cached = _TABLES.get((name, self.scramble, key, tuple(self.config["params"].items())))
-            if cached is None:
-                length = family.base_table_length(n, self.scramble, cap, key[2],
-                                                  **self.config["params"])
-                self._check_table_bytes(8 * length)
-                import numpy as np
-                w0, w1 = family.base_words(np.arange(length, dtype=np.uint32), n,
-                                           **self.config["params"])
-                cached = (np.ascontiguousarray(w0, dtype=np.uint32),
-                          np.ascontiguousarray(w1, dtype=np.uint32), {})
-                _TABLES[(name, self.scramble, key, tuple(self.config["params"].items()))] = cached
-            t0, t1, device = cached
-            # on every use: a cached table was checked against its builder's bound only
-            self._check_table_bytes(t0.nbytes + t1.nbytes)
-            self._table_bytes = t0.nbytes + t1.nbytes
-            return lambda i: (arrays.gather(t0, i, device), arrays.gather(t1, i, device))
+    def advance(self):
+        if self._jit:
+            raise RuntimeError(MULTIPASS_MESSAGE.format(name=self.family.name))
+        # (the C++ base only moves counters that lowdisc does not use: not called, so
+        # that advance() from Python moves on one sample, not two)
+        self._index = self._index + 1
+        self._dim = 0
+        self._advances = getattr(self, "_advances", 0) + 1
 
-        def _check_table_bytes(self, nbytes: int) -> None:
-            limit = self.config["table_max_mb"] * 2 ** 20
-            if nbytes > limit:
-                fix = ("use scramble 'xor' or 'owen' (a per-pixel table) or fewer pixels or "
-                       "samples" if name == "gfsr" else "set table to false to generate on "
-                       "the fly")
-                raise ValueError(
-                    f"{name} sampler: its look-up table would take {nbytes / 2**20:.1f} MiB, "
-                    f"more than table_max_mb = {self.config['table_max_mb']:g}; raise "
-                    f"table_max_mb, or {fix}")
+    # -- look-up tables (the paper's section 5.2) -------------------------------
+    def _base(self):
+        """None, or a function reading the family's base words from a table."""
+        family = self.family
+        if family.own_table is not None:
+            # the family's pixel_words always reads its own table; bound it all the same
+            self._check_table_bytes(self.table_bytes())
+            return None
+        if not self.config["table"] or not self._jit:
+            # Scalar variants generate: a table gives the same samples by definition,
+            # and their per-pixel numbering (Mitsuba's seeds) has no bounded range.
+            return None
+        n, cap = self.set_size(), self.capacity()
+        key = (n, cap, self._pixels if self.scramble == "none" else 1)
+        cache_key = (family.name, self.scramble, key, tuple(self.config["params"].items()))
+        cached = _TABLES.get(cache_key)
+        if cached is None:
+            length = family.impl.base_table_length(n, self.scramble, cap, key[2],
+                                                   **self.config["params"])
+            self._check_table_bytes(8 * length)
+            w0, w1 = family.impl.base_words(np.arange(length, dtype=np.uint32), n,
+                                            **self.config["params"])
+            cached = (np.ascontiguousarray(w0, dtype=np.uint32),
+                      np.ascontiguousarray(w1, dtype=np.uint32), {})
+            _TABLES[cache_key] = cached
+        t0, t1, device = cached
+        # on every use: a cached table was checked against its builder's bound only
+        self._check_table_bytes(t0.nbytes + t1.nbytes)
+        self._table_bytes = t0.nbytes + t1.nbytes
+        return lambda i: (arrays.gather(t0, i, device), arrays.gather(t1, i, device))
 
-        def table_bytes(self) -> int:
-            """Bytes of the look-up table the last samples were read from (0: none)."""
-            if name == "gfsr":
-                return 4 * family.kernel_table_words(self.set_size(), self.scramble,
-                                                     self.capacity(), self._pixels)
-            return getattr(self, "_table_bytes", 0)
+    def _check_table_bytes(self, nbytes: int) -> None:
+        limit = self.config["table_max_mb"] * 2 ** 20
+        if nbytes > limit:
+            own = self.family.own_table
+            fix = own.fix if own is not None else "set table to false to generate on the fly"
+            raise ValueError(
+                f"{self._label()}: its look-up table would take {nbytes / 2**20:.1f} MiB, "
+                f"more than table_max_mb = {self.config['table_max_mb']:g}; raise "
+                f"table_max_mb, or {fix}")
 
-        def _pair(self):
-            if self._pixel_key is None:
-                raise RuntimeError(f"{name} sampler: seed() must be called before sampling")
-            pair = self._dim
-            self._dim = pair + 1
-            if jit:
-                # Outside symbolic loops and calls the pair is known when tracing: pass it
-                # as a Python int, so the family compiles just that pair's code (pair 0
-                # skips its index shuffle). Inside one, a traced body runs for every
-                # iteration, so the pair must be the JIT counter; from then on it is.
-                if self._static_dim is not None and not dr.flag(dr.JitFlag.SymbolicScope):
-                    pair = self._static_dim
-                    self._static_dim += 1
-                else:
-                    self._static_dim = None
-            words = family.pixel_words(self._index, pair if jit else int(pair),
-                                       self.set_size(), self.scramble, self._pixel_key,
-                                       capacity=self.capacity(), pixel=self._pixel,
-                                       pixels=self._pixels, base=self._base(),
-                                       **self.config["params"])
-            return words
+    def table_bytes(self) -> int:
+        """Bytes of the look-up table the last samples were read from (0: none)."""
+        own = self.family.own_table
+        if own is not None:
+            return 4 * own.words(self.set_size(), self.scramble, self.capacity(),
+                                 self._pixels)
+        return getattr(self, "_table_bytes", 0)
 
-        def next_1d(self, active=True):
-            w0, _ = self._pair()
-            x = arrays.to_float32(w0)
-            return x if jit else float(x[0])
+    def _pair(self):
+        if self._pixel_key is None:
+            raise RuntimeError(f"{self._label()}: seed() must be called before sampling")
+        pair = self._dim
+        self._dim = pair + 1
+        if self._jit:
+            # Outside symbolic loops and calls the pair is known when tracing: pass it as
+            # a Python int, so the family compiles just that pair's code (pair 0 skips its
+            # index shuffle). Inside one, a traced body runs for every iteration, so the
+            # pair must be the JIT counter; from then on it is.
+            if self._static_dim is not None and not dr.flag(dr.JitFlag.SymbolicScope):
+                pair = self._static_dim
+                self._static_dim += 1
+            else:
+                self._static_dim = None
+        return self.family.impl.pixel_words(
+            self._index, pair if self._jit else int(pair), self.set_size(), self.scramble,
+            self._pixel_key, capacity=self.capacity(), pixel=self._pixel,
+            pixels=self._pixels, base=self._base(), **self.config["params"])
 
-        def next_2d(self, active=True):
-            w0, w1 = self._pair()
-            x, y = arrays.to_float32(w0), arrays.to_float32(w1)
-            return mi.Point2f(x, y) if jit else mi.Point2f(float(x[0]), float(y[0]))
+    def next_1d(self, active=True):
+        w0, _ = self._pair()
+        x = arrays.to_float32(w0)
+        return x if self._jit else float(x[0])
 
-        def schedule_state(self):
-            dr.schedule(self._pixel_key, self._index, self._dim, self._pixel)
+    def next_2d(self, active=True):
+        w0, w1 = self._pair()
+        x, y = arrays.to_float32(w0), arrays.to_float32(w1)
+        return mi.Point2f(x, y) if self._jit else mi.Point2f(float(x[0]), float(y[0]))
 
-        def fork(self):
-            other = LowdiscSampler(config=self.config)
-            other.set_sample_count(self.sample_count())
-            other.sample_offset = self.sample_offset
-            return other
+    def schedule_state(self):
+        dr.schedule(self._pixel_key, self._index, self._dim, self._pixel)
 
-        def clone(self):
-            other = self.fork()
-            if self._pixel_key is not None:
-                if self.wavefront_size():
-                    other._base_call("seed", 0, self.wavefront_size())  # the base's size
-                state = ("_pixel_key", "_index", "_pixel")
-                for attr in state:
-                    value = getattr(self, attr)
-                    setattr(other, attr, type(value)(value) if jit else value.copy())
-                other._dim = type(self._dim)(self._dim) if jit else self._dim
-                other._static_dim = self._static_dim
-                other._pixels = self._pixels
-            return other
+    def fork(self):
+        other = type(self)(config=self.config)
+        other.set_sample_count(self.sample_count())
+        other.sample_offset = self.sample_offset
+        return other
 
-        def to_string(self):
-            extras = "".join(f", {k}={v}" for k, v in self.config["params"].items())
-            return (f"{name}[sample_count={self.sample_count()}, scramble={self.scramble!r}, "
-                    f"seed={self.config['base_seed']}{extras}]")
+    def clone(self):
+        other = self.fork()
+        if self._pixel_key is not None:
+            if self.wavefront_size():
+                other._base_call("seed", 0, self.wavefront_size())  # the base's size
+            for attr in ("_pixel_key", "_index", "_pixel"):
+                value = getattr(self, attr)
+                setattr(other, attr, type(value)(value) if self._jit else value.copy())
+            other._dim = type(self._dim)(self._dim) if self._jit else self._dim
+            other._static_dim = self._static_dim
+            other._pixels = self._pixels
+        return other
 
-        def __repr__(self):
-            return self.to_string()
+    def to_string(self):
+        extras = "".join(f", {k}={v}" for k, v in self.config["params"].items())
+        return (f"{self.family.name}[sample_count={self.sample_count()}, "
+                f"scramble={self.scramble!r}, seed={self.config['base_seed']}{extras}]")
 
-    LowdiscSampler.__name__ = LowdiscSampler.__qualname__ = f"{name.capitalize()}Sampler"
-    return LowdiscSampler
+    def __repr__(self):
+        return self.to_string()
+
+
+def _variant_base() -> type:
+    """LowdiscSampler's methods on the active variant's mi.Sampler (one class per variant)."""
+    variant = mi.variant()
+    base = _BASES.get(variant)
+    if base is None:
+        namespace = {k: v for k, v in vars(LowdiscSampler).items()
+                     if k not in ("__dict__", "__weakref__")}
+        namespace.update(_mitsuba_base=mi.Sampler, _jit=dr.is_jit_v(mi.Float))
+        base = _BASES[variant] = type("LowdiscSampler", (mi.Sampler,), namespace)
+    return base
+
+
+def sampler_class(name: str) -> type:
+    """The Sampler class of family ``name`` for the active Mitsuba variant (a new class
+    each call; ``register`` keeps the ones Mitsuba instantiates)."""
+    if name not in sequences.SAMPLER_NAMES:
+        raise ValueError(f"unknown lowdisc sampler {name!r}; choose one of "
+                         f"{', '.join(sequences.SAMPLER_NAMES)}")
+    family = sequences.record(name)
+    return type(f"{name.capitalize()}Sampler", (_variant_base(),), {
+        "family": family,
+        "__doc__": f"lowdisc ``{name}`` sampler (see lowdisc.mitsuba.samplers)."})
 
 
 SCALAR_COST_MESSAGE = (
@@ -485,10 +460,11 @@ def _warn_scalar_cost(name: str) -> None:
     if _scalar_warned:
         return
     _scalar_warned = True
-    import mitsuba as mi
     mi.Log(mi.LogLevel.Warn, SCALAR_COST_MESSAGE.format(name=name, variant=mi.variant()))
 
 
+_BASES: dict[str, type] = {}
+# variant -> family name -> the class registered with Mitsuba
 _REGISTERED: dict[str, dict[str, type]] = {}
 # Host look-up tables (and their device copies) shared by every sampler of a configuration.
 _TABLES: dict = {}
@@ -498,19 +474,18 @@ def release_tables() -> None:
     """Forget the look-up tables built so far (host and device copies); samplers that
     still need one rebuild it on their next render."""
     _TABLES.clear()
-    from ..sequences import gfsr
-    gfsr.release_tables()
+    for name in sequences.SAMPLER_NAMES:
+        own = sequences.record(name).own_table
+        if own is not None:
+            own.release()
 
 
 def register() -> None:
-    """Register the lowdisc samplers with Mitsuba for the active variant (idempotent)."""
-    import mitsuba as mi
-    variant = mi.variant()
-    if variant in _REGISTERED:
-        return
-    classes = {}
-    for name in SAMPLER_TYPES:
-        cls = make_sampler_class(name)
-        classes[name] = cls
-        mi.register_sampler(name, lambda props, cls=cls: cls(props))
-    _REGISTERED[variant] = classes
+    """Register a sampler plugin for every sampler family in ``lowdisc.sequences`` with
+    Mitsuba, for the active variant. Idempotent; a family registered (or re-registered
+    under its name) since the last call is added."""
+    classes = _REGISTERED.setdefault(mi.variant(), {})
+    for name in sequences.SAMPLER_NAMES:
+        if getattr(classes.get(name), "family", None) is not sequences.record(name):
+            cls = classes[name] = sampler_class(name)
+            mi.register_sampler(name, lambda props, cls=cls: cls(props))
