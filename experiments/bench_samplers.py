@@ -25,7 +25,9 @@ import platform
 import statistics
 from pathlib import Path
 
-LOWDISC = ("sobol", "gfsr", "lattice", "hammersley", "halton")
+from lowdisc import sequences
+
+LOWDISC = sequences.SAMPLER_NAMES   # every registered sampler family
 BUILTIN = ("independent", "stratified", "multijitter", "ldsampler")
 
 

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .. import sequences
+
 
 @dataclass(frozen=True)
 class SamplerSpec:
@@ -29,9 +31,8 @@ class SamplerSpec:
     def scramble(self) -> str:
         if "scramble" in self.props_dict:
             return self.props_dict["scramble"]
-        if self.type in ("sobol", "gfsr", "lattice", "hammersley", "halton"):
-            from .. import sequences
-            return sequences.family(self.type).DEFAULT_SCRAMBLE
+        if self.type in sequences.SAMPLER_NAMES:
+            return sequences.record(self.type).default_scramble
         return "builtin"
 
     def sampler_dict(self, spp: int) -> dict:
@@ -50,7 +51,8 @@ PAPER = (
     SamplerSpec("independent", "independent", (), "rand()", "paper"),
     SamplerSpec("stratified", "stratified", (), "Jittered", "paper"),
 )
-RECOMMENDED = tuple(SamplerSpec(k, k) for k in ("sobol", "gfsr", "lattice", "hammersley", "halton"))
+# every registered sampler family in its default (randomised) form
+RECOMMENDED = tuple(SamplerSpec(k, k) for k in sequences.SAMPLER_NAMES)
 MITSUBA = tuple(SamplerSpec(k, k, (), None, "mitsuba") for k in ("multijitter", "orthogonal",
                                                                   "ldsampler"))
 ALL = PAPER + RECOMMENDED + MITSUBA
@@ -78,9 +80,8 @@ class StudyConfig:
     patterns: tuple = PATTERNS
     samplers: tuple = tuple(s.label for s in ALL)
     curve_spp: tuple = (4, 16, 64, 256)    # error against time
-    curve_samplers: tuple = ("sobol", "gfsr", "lattice", "hammersley", "halton",
-                             "independent", "stratified", "multijitter", "orthogonal",
-                             "ldsampler")
+    curve_samplers: tuple = tuple(s.label for s in RECOMMENDED) + (
+        "independent", "stratified", "multijitter", "orthogonal", "ldsampler")
     discrepancy_pixels: int = 16
     light_scenes: tuple = ("plane_large_triangle", "plane_tiny_triangle", "cornell_triangle",
                            "cornell_box")
