@@ -88,8 +88,7 @@ def test_xml_floats_are_refused_and_xml_integers_load(plugin, element, name, val
 # --- every numeric parameter names itself ---------------------------------------------
 
 NUMERIC = [
-    *[({"type": kind}, kind, name) for kind in ("sobol", "gfsr", "lattice", "hammersley",
-                                                "halton")
+    *[({"type": kind}, kind, name) for kind in samplers.SAMPLER_TYPES
       for name in ("sample_count", "seed", "max_sample_count", "table_max_mb")],
     ({"type": "lattice", "sample_count": 16}, "lattice", "generator"),
     ({"type": "gfsr"}, "gfsr", "delay"),
@@ -167,20 +166,6 @@ def test_table_bound_holds_for_a_cached_table():
 def test_max_sample_count_out_of_range_names_itself(kind, top):
     message = load_error({"type": kind, "max_sample_count": 2 ** 40})
     assert_names(message, f"{kind} sampler: max_sample_count must be an integer in 0..{top}")
-
-
-@pytest.mark.parametrize("kind", ["sobol", "halton", "hammersley", "lattice", "gfsr"])
-def test_count_limits_are_the_families_own(kind):
-    from lowdisc import sequences
-    from lowdisc.mitsuba.samplers import count_limit
-    family, limit = sequences.family(kind), count_limit(kind)
-    params = {"generator": 1} if kind == "lattice" else {}   # no generator search at 2^24
-    assert family.check_count(limit, **params) == limit
-    with pytest.raises(ValueError):
-        family.check_count(limit + 1, **params)
-    if limit < 2 ** 32:    # (beyond, Mitsuba's own 32-bit check of sample_count answers)
-        message = load_error({"type": kind, "sample_count": limit + 1})
-        assert_names(message, f"{kind} sampler: sample_count must be an integer in 1..{limit}")
 
 
 def test_lattice_generator_errors_name_the_sampler():

@@ -6,7 +6,7 @@ from conftest import use_variant
 
 mi = pytest.importorskip("mitsuba")
 
-from lowdisc import render  # noqa: E402
+from lowdisc import render, sequences  # noqa: E402
 from lowdisc.metrics import image_error, nets  # noqa: E402
 
 
@@ -57,7 +57,8 @@ def pixel_rounds(kind, rounds, size, scramble=None):
     return np.concatenate(out, axis=1)        # (pixels, rounds * size, 2)
 
 
-@pytest.mark.parametrize("kind", ["sobol", "gfsr", "halton"])
+@pytest.mark.parametrize("kind", [k for k in sequences.SAMPLER_NAMES
+                                  if sequences.record(k).extensible])
 @pytest.mark.parametrize("scramble", [None, "none"])
 def test_extending_never_repeats_a_point(kind, scramble):
     pts = pixel_rounds(kind, 4, 16, scramble)

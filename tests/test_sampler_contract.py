@@ -31,9 +31,9 @@ CONFIGS = [(k, s) for k in TYPES for s in sequences.family(k).SCRAMBLES]
 VARIANTS = ("scalar_rgb", "llvm_ad_rgb")
 # Coordinates of the first pair with exactly one of n points in each interval [i/n, (i+1)/n)
 # for every count n used below: both for (0, 2)-sequences and nets and for lattices; the
-# base-2 coordinate for Halton (its base-3 one has that property for powers of three).
-STRATIFIED = {"sobol": (0, 1), "hammersley": (0, 1), "lattice": (0, 1), "halton": (0,),
-              "gfsr": ()}
+# base-2 coordinate for Halton (its base-3 one has that property for powers of three);
+# none for gfsr and for families not listed.
+STRATIFIED = {"sobol": (0, 1), "hammersley": (0, 1), "lattice": (0, 1), "halton": (0,)}
 
 
 def load(kind, **props):
@@ -74,7 +74,7 @@ def test_one_pixel_driven_from_python_is_the_documented_set(variant, kind, scram
     pts = pixel_samples(load(kind, sample_count=n, scramble=scramble))
     assert np.all((pts >= 0) & (pts < 1))
     assert len(np.unique(pts[:, :2], axis=0)) == n
-    for c in STRATIFIED[kind]:
+    for c in STRATIFIED.get(kind, ()):
         assert len(np.unique(np.floor(pts[:, c] * n))) == n, (kind, scramble, c)
     if scramble == "none":
         ref = sequences.points(kind, n, 2, scramble="none")

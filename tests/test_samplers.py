@@ -18,7 +18,7 @@ dr = pytest.importorskip("drjit")
 from lowdisc.mitsuba import samplers  # noqa: E402
 
 TYPES = samplers.SAMPLER_TYPES
-NET_TYPES = ("sobol", "hammersley")
+NET_TYPES = tuple(k for k in TYPES if sequences.record(k).net_at_powers_of_two)
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -311,8 +311,7 @@ def test_samples_inside_a_symbolic_loop_equal_those_outside(kind, scramble):
     assert np.array_equal(inside, outside[:, :, 1:, :])
 
 
-@pytest.mark.parametrize("name", ["sobol", "gfsr", "lattice", "hammersley", "halton", "random",
-                                  "jittered"])
+@pytest.mark.parametrize("name", sequences.NAMES)
 def test_every_family_refuses_non_integer_counts_alike(name):
     # one rule (hashing.check_int): integers only, never a float or bool converted
     from lowdisc import sequences

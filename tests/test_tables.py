@@ -25,8 +25,20 @@ def samples(kind, table, scramble, spp=16, pixels=8, pairs=3):
     return out, out1, s
 
 
-CASES = [(k, sc) for k in ("sobol", "lattice", "hammersley")
-         for sc in sequences.family(k).SCRAMBLES] + [("halton", "none")]
+def table_serves(kind, scramble):
+    """Whether a sampler of ``kind`` can read ``scramble``'s base words from a table."""
+    family = sequences.record(kind)
+    if family.own_table is not None:
+        return False          # it always reads its own (tests/test_gfsr.py)
+    try:
+        family.impl.base_table_length(16, scramble)
+    except ValueError:
+        return False
+    return True
+
+
+CASES = [(k, sc) for k in sequences.SAMPLER_NAMES for sc in sequences.record(k).scrambles
+         if table_serves(k, sc)]
 
 
 @pytest.mark.parametrize("kind,scramble", CASES)
