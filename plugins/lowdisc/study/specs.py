@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-LOWDISC_TYPES = ("sobol", "gfsr", "lattice", "hammersley", "halton")
+from .. import sequences
 
 # Bounds of one study run, checked before anything renders (``lowdisc study`` refuses
 # values beyond them with a one-line reason).
@@ -44,9 +44,8 @@ class SamplerSpec:
     def scramble(self) -> str:
         if "scramble" in self.props_dict:
             return self.props_dict["scramble"]
-        if self.type in ("sobol", "gfsr", "lattice", "hammersley", "halton"):
-            from .. import sequences
-            return sequences.family(self.type).DEFAULT_SCRAMBLE
+        if self.type in sequences.SAMPLER_NAMES:
+            return sequences.record(self.type).default_scramble
         return "builtin"
 
     def sampler_dict(self, spp: int) -> dict:
@@ -55,7 +54,7 @@ class SamplerSpec:
     @property
     def lowdisc(self) -> bool:
         """One of lowdisc's own samplers (not a Mitsuba built-in)."""
-        return self.type in LOWDISC_TYPES
+        return self.type in sequences.SAMPLER_NAMES
 
     def runs_in(self, part: str) -> bool:
         """Whether study part ``part`` can use this sampler.
@@ -73,7 +72,6 @@ class SamplerSpec:
         if part == "fig12":
             return True
         if part == "adaptive":
-            from .. import sequences
             return self.scramble != "none" and sequences.family(self.type).EXTENSIBLE
         if part == "tables":
             return self.type != "halton" or self.scramble == "none"
@@ -84,7 +82,6 @@ class SamplerSpec:
         pixels: its family's sample-count limit, and unrandomised GFSR's global stream."""
         if not self.lowdisc:
             return
-        from .. import sequences
         family = sequences.family(self.type)
         family.check_count(int(spp))
         if self.type == "gfsr" and self.scramble == "none":
@@ -107,7 +104,8 @@ PAPER = (
     SamplerSpec("independent", "independent", (), "rand()", "paper"),
     SamplerSpec("stratified", "stratified", (), "Jittered", "paper"),
 )
-RECOMMENDED = tuple(SamplerSpec(k, k) for k in ("sobol", "gfsr", "lattice", "hammersley", "halton"))
+# every registered sampler family in its default (randomised) form
+RECOMMENDED = tuple(SamplerSpec(k, k) for k in sequences.SAMPLER_NAMES)
 MITSUBA = tuple(SamplerSpec(k, k, (), None, "mitsuba") for k in ("multijitter", "orthogonal",
                                                                   "ldsampler"))
 ALL = PAPER + RECOMMENDED + MITSUBA
@@ -135,9 +133,8 @@ class StudyConfig:
     patterns: tuple = PATTERNS
     samplers: tuple = tuple(s.label for s in ALL)
     curve_spp: tuple = (4, 16, 64, 256)    # error against time
-    curve_samplers: tuple = ("sobol", "gfsr", "lattice", "hammersley", "halton",
-                             "independent", "stratified", "multijitter", "orthogonal",
-                             "ldsampler")
+    curve_samplers: tuple = tuple(s.label for s in RECOMMENDED) + (
+        "independent", "stratified", "multijitter", "orthogonal", "ldsampler")
     discrepancy_pixels: int = 16
     light_scenes: tuple = ("plane_large_triangle", "plane_tiny_triangle", "cornell_triangle",
                            "cornell_box")
