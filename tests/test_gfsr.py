@@ -426,3 +426,17 @@ def test_randomised_pixels_read_their_own_windows():
 
     sigs = [signature(k) for k in range(1, 21)]
     assert len(set(sigs)) == len(sigs)
+
+
+def test_short_trinomial_with_default_delay_renders_unrandomised():
+    """A degree-7 trinomial's default delay (701) exceeds its period (127): allowed as the
+    default, so the unrandomised kernel's stream table must not pass it back as explicit."""
+    from conftest import use_variant
+    mi = pytest.importorskip("mitsuba")
+    use_variant("llvm_ad_rgb")
+    s = mi.load_dict({"type": "gfsr", "sample_count": 4, "scramble": "none",
+                      "trinomial": "7,1"})
+    s.seed(0, 16)
+    x = np.array(s.next_2d().x)
+    expected = gfsr.points(16, 2, trinomial=(7, 1))[:, 0]
+    np.testing.assert_allclose(np.sort(x), np.sort(expected), atol=2e-7)

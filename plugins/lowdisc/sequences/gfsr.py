@@ -301,7 +301,8 @@ def table_words(count: int, trinomial=DEFAULT_TRINOMIAL, delay=None) -> np.ndarr
     key = (p, q, d, hashing.check_int(count, "count", 0))
     table = _TABLES.get(key)
     if table is None:
-        table = words(int(count), trinomial=(p, q), delay=d)
+        # delay as given, not d: a default delay may exceed the period, an explicit one not
+        table = words(int(count), trinomial=(p, q), delay=delay)
         table.setflags(write=False)
         _TABLES[key] = table
     return table
