@@ -54,8 +54,7 @@ def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) 
         raise ValueError(f"passes must be a positive divisor of spp={spp}, got {passes}")
     sampler = _lowdisc_sampler(scene, sensor)
     per = spp // passes
-    saved = (sampler.config["capacity"], sampler.sample_offset, sampler.sample_count())
-    try:
+    with sampler.restored_counts():
         sampler.set_max_sample_count(spp)
         total = None
         for k in range(passes):
@@ -63,9 +62,6 @@ def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) 
             image = np.array(mi.render(scene, spp=per, seed=seed, sensor=sensor),
                              dtype=np.float64)
             total = image if total is None else total + image
-    finally:
-        sampler.config["capacity"], sampler.sample_offset = saved[0], saved[1]
-        sampler.set_sample_count(saved[2])
     return total / passes
 
 
@@ -129,19 +125,18 @@ def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
         raise ValueError("render_progressive needs a randomised sampler: with scramble "
                          "'none' every replicate is the same, so the error estimate would "
                          "be 0 and every pixel would stop after one round")
-    saved = (sampler.config["capacity"], sampler.sample_count(), sampler.sample_offset)
-    # The loop lays out its own lanes (seed_lanes); fix the sequence length up front so
-    # that every round continues the same randomised sequences.
-    sampler.sample_offset = 0
-    sampler.set_sample_count(max_spp // replicates)
-    sampler.set_max_sample_count(max_spp // replicates)
+    with sampler.restored_counts():
+        # The loop lays out its own lanes (seed_lanes); fix the sequence length up front so
+        # that every round continues the same randomised sequences.
+        sampler.sample_offset = 0
+        sampler.set_sample_count(max_spp // replicates)
+        sampler.set_max_sample_count(max_spp // replicates)
 
-    sums = np.zeros((replicates, pixels, channels))
-    counts = np.zeros(pixels, dtype=np.int64)          # per replicate
-    active = np.arange(pixels, dtype=np.int64)
-    per_rep = start_spp // replicates
-    rounds, start = [], time.perf_counter()
-    try:
+        sums = np.zeros((replicates, pixels, channels))
+        counts = np.zeros(pixels, dtype=np.int64)          # per replicate
+        active = np.arange(pixels, dtype=np.int64)
+        per_rep = start_spp // replicates
+        rounds, start = [], time.perf_counter()
         while active.size:
             t0 = time.perf_counter()
             already = counts[active[0]]
@@ -179,10 +174,6 @@ def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
                     se = se / np.maximum(np.abs(mean.mean(axis=1)), floor)
                 done |= se <= target
             active = active[~done]
-    finally:
-        sampler.config["capacity"] = saved[0]
-        sampler.set_sample_count(saved[1])
-        sampler.sample_offset = saved[2]
     total_time = time.perf_counter() - start
     se, mean = _replicate_error(sums, counts)
     shape = (height, width) if channels == 1 else (height, width, channels)

@@ -37,6 +37,8 @@ kernel.
 
 from __future__ import annotations
 
+import contextlib
+
 import math
 import numbers
 
@@ -113,15 +115,15 @@ def _read_properties(family: sequences.Family, props) -> dict:
     if family.own_table is not None and not table:
         raise ValueError(f"{name} sampler: table must be true: {family.own_table.why}")
     table_max_mb = _parse_table_max_mb(name, get("table_max_mb", family.table_max_mb))
-    capacity = hashing.check_int(get("max_sample_count", 0), f"{name} sampler: "
+    max_count = hashing.check_int(get("max_sample_count", 0), f"{name} sampler: "
                                  "max_sample_count", 0, limit,
                                  what=f"{_power_text(limit)} (0: the sample count)")
-    if capacity and capacity < count:
-        raise ValueError(f"{name} sampler: max_sample_count ({capacity}) must be at least "
+    if max_count and max_count < count:
+        raise ValueError(f"{name} sampler: max_sample_count ({max_count}) must be at least "
                          f"sample_count ({count})")
     # the parameters that depend on the set size (a generator coprime with N, a delay
     # below the trinomial's period): the family's own check, named after the plugin
-    for size in (count, capacity) if capacity else (count,):
+    for size in (count, max_count) if max_count else (count,):
         try:
             family.impl.check_count(int(size), **params)
         except ValueError as err:
@@ -129,7 +131,7 @@ def _read_properties(family: sequences.Family, props) -> dict:
     if table and family.own_table is None:
         family.impl.base_table_length(int(count), scramble, None, 1, **params)  # validates
     return {"sample_count": int(count), "scramble": scramble, "base_seed": int(seed),
-            "params": params, "capacity": int(capacity), "table": bool(table),
+            "params": params, "max_sample_count": int(max_count), "table": bool(table),
             "table_max_mb": float(table_max_mb)}
 
 
@@ -171,15 +173,17 @@ class LowdiscSampler:
     def _label(self) -> str:
         return f"{self.family.name} sampler"
 
-    def capacity(self) -> int:
-        """The largest sample index + 1 a pixel may use (fixes the index shuffles)."""
+    def sequence_length(self) -> int:
+        """The largest sample index + 1 a pixel may use: ``max_sample_count`` when set,
+        else sample_offset + sample_count. It fixes the index shuffles (the families call
+        it their ``capacity``)."""
         need = self.sample_offset + self.sample_count()
-        if self.config["capacity"]:
-            if need > self.config["capacity"]:
+        if self.config["max_sample_count"]:
+            if need > self.config["max_sample_count"]:
                 raise ValueError(
                     f"{self._label()}: sample_offset + sample_count = {need} exceeds "
-                    f"max_sample_count = {self.config['capacity']}")
-            return self.config["capacity"]
+                    f"max_sample_count = {self.config['max_sample_count']}")
+            return self.config["max_sample_count"]
         return need
 
     # Python code that calls seed() or set_sample_count() reaches these overrides
@@ -221,12 +225,12 @@ class LowdiscSampler:
                                   what=_power_text(limit))
         if count:
             self.family.impl.check_count(int(count), **self.config["params"])
-        self.config["capacity"] = int(count)
+        self.config["max_sample_count"] = int(count)
 
     def set_sample_offset(self, offset: int) -> None:
         """Start every pixel at sample index ``offset`` (passes, progressive rendering)."""
         offset = hashing.check_int(offset, f"{self._label()}: sample_offset", 0)
-        if offset and not self.family.extensible and not self.config["capacity"]:
+        if offset and not self.family.extensible and not self.config["max_sample_count"]:
             extensible = [n for n in sequences.SAMPLER_NAMES
                           if sequences.record(n).extensible]
             raise ValueError(f"{self._label()}: a {self.family.name} point set is fixed by "
@@ -236,11 +240,23 @@ class LowdiscSampler:
                              "extend freely")
         self.sample_offset = int(offset)
 
-    def set_size(self) -> int:
+    def point_count(self) -> int:
         """Points of the per-pixel point set (point sets) or sample count (sequences)."""
-        if not self.family.extensible and self.config["capacity"]:
-            return self.config["capacity"]
+        if not self.family.extensible and self.config["max_sample_count"]:
+            return self.config["max_sample_count"]
         return self.sample_count()
+
+    @contextlib.contextmanager
+    def restored_counts(self):
+        """Restore sample_count, max_sample_count and sample_offset when the block ends
+        (render_passes and render_progressive change them for their rounds)."""
+        saved = (self.sample_count(), self.config["max_sample_count"], self.sample_offset)
+        try:
+            yield self
+        finally:
+            self.set_max_sample_count(saved[1])
+            self.sample_offset = saved[2]
+            self.set_sample_count(saved[0])
 
     def seed_lanes(self, seed, pixel, index, pixels: int) -> None:
         """Seed a wavefront laid out by the caller: lane i is sample ``index[i]`` of pixel
@@ -321,7 +337,7 @@ class LowdiscSampler:
             # Scalar variants generate: a table gives the same samples by definition,
             # and their per-pixel numbering (Mitsuba's seeds) has no bounded range.
             return None
-        n, cap = self.set_size(), self.capacity()
+        n, cap = self.point_count(), self.sequence_length()
         key = (n, cap, self._pixels if self.scramble == "none" else 1)
         cache_key = (family.name, self.scramble, key, tuple(self.config["params"].items()))
         cached = _TABLES.get(cache_key)
@@ -354,7 +370,7 @@ class LowdiscSampler:
         """Bytes of the look-up table the last samples were read from (0: none)."""
         own = self.family.own_table
         if own is not None:
-            return 4 * own.words(self.set_size(), self.scramble, self.capacity(),
+            return 4 * own.words(self.point_count(), self.scramble, self.sequence_length(),
                                  self._pixels)
         return getattr(self, "_table_bytes", 0)
 
@@ -374,8 +390,8 @@ class LowdiscSampler:
             else:
                 self._static_dim = None
         return self.family.impl.pixel_words(
-            self._index, pair if self._jit else int(pair), self.set_size(), self.scramble,
-            self._pixel_key, capacity=self.capacity(), pixel=self._pixel,
+            self._index, pair if self._jit else int(pair), self.point_count(), self.scramble,
+            self._pixel_key, capacity=self.sequence_length(), pixel=self._pixel,
             pixels=self._pixels, base=self._base(), **self.config["params"])
 
     def next_1d(self, active=True):
