@@ -10,7 +10,7 @@ serves every family. Samples are pure functions of (pixel key, sample index j, d
 per-lane state is stored, so in JIT variants the sampler traces into the renderer's fused
 kernel at the cost of a few integer operations.
 
-How Mitsuba calls a sampler (measured on 3.9.1, see ../shared/DESIGN.md):
+How Mitsuba calls a sampler (measured on 3.9.1; Mitsuba's src/render/integrator.cpp):
 
 - JIT variants (``llvm_ad_*``, ``cuda_ad_*``): ``seed(seed, wavefront_size)`` once per
   pass, with ``wavefront_size = pixels * spp_per_pass`` and lane i rendering pixel

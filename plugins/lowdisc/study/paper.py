@@ -1,4 +1,5 @@
-"""The numbers Doi, Yamaguchi and Chiba (1997) published, as data (../shared/paper).
+"""The numbers Doi, Yamaguchi and Chiba (1997, "Low Discrepancy Sequence for Computer
+Graphics Applications") published, as data.
 
 Tables 1-2: CPU seconds on an HP9000/770 (512x512, sample generation + pattern
 evaluation); Table 3: the paper's discrepancy estimator; Tables 4-5: RMS error against a
