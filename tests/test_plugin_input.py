@@ -1,7 +1,7 @@
 """Bad plugin parameters: every sampler, integrator and texture parameter is checked when
 the plugin loads, with an error that names the plugin, the parameter and what it accepts.
 Nothing is truncated (3.7 -> 3) or converted ("3" -> 3, 3.0 -> 3: the package's one
-integer rule, ``hashing.check_int``), nothing fails later with an unrelated TypeError,
+integer rule, ``validation.check_int``), nothing fails later with an unrelated TypeError,
 and values that would hang or exhaust memory are refused up front with their bound.
 
 Mitsuba wraps a plugin's exception in a RuntimeError that quotes it ("failed to

@@ -313,7 +313,7 @@ def test_samples_inside_a_symbolic_loop_equal_those_outside(kind, scramble):
 
 @pytest.mark.parametrize("name", sequences.NAMES)
 def test_every_family_refuses_non_integer_counts_alike(name):
-    # one rule (hashing.check_int): integers only, never a float or bool converted
+    # one rule (validation.check_int): integers only, never a float or bool converted
     from lowdisc import sequences
     # both through the front door and the family's own points()
     for points in (lambda n, d: sequences.points(name, n, d),

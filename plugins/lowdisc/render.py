@@ -48,7 +48,7 @@ def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) 
     passes' normalised images, which differs slightly at pixels of uneven weight.
     """
     import mitsuba as mi
-    from .sequences.hashing import check_int
+    from .validation import check_int
     spp = check_int(spp, "spp", 1)
     if check_int(passes, "passes", 1) and spp % passes:
         raise ValueError(f"passes must be a positive divisor of spp={spp}, got {passes}")

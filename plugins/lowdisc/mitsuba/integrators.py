@@ -36,7 +36,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..sampling import light_shapes
-from ..sequences.hashing import check_int
+from ..validation import check_int
 from ..tracing import render_guard
 
 LIGHT_SAMPLING = ("solid_angle", "area")

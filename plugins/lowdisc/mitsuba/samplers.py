@@ -48,6 +48,7 @@ import numpy as np
 
 from .. import sequences
 from ..sequences import arrays, hashing
+from .. import validation
 
 
 def __getattr__(attr: str):
@@ -90,7 +91,7 @@ def _read_properties(family: sequences.Family, props) -> dict:
     Every error names the plugin, the parameter and what it accepts. Values are read
     untyped (Properties holds what the dict or XML gave: an XML ``<float>`` is a float) and
     checked here, so a float, string or NaN never reaches an int() or a comparison.
-    Integers follow the package's one rule (hashing.check_int: 3.7, 3.0, True and "3" are
+    Integers follow the package's one rule (validation.check_int: 3.7, 3.0, True and "3" are
     refused, never truncated or converted)."""
     name = family.name
 
@@ -98,14 +99,14 @@ def _read_properties(family: sequences.Family, props) -> dict:
         return props[key] if key in props else default
 
     limit = family.count_limit
-    count = hashing.check_int(get("sample_count", 4), f"{name} sampler: sample_count", 1,
+    count = validation.check_int(get("sample_count", 4), f"{name} sampler: sample_count", 1,
                               limit, what=_power_text(limit))
     scramble = get("scramble", family.default_scramble)
     if not isinstance(scramble, str) or scramble not in family.scrambles:
         raise ValueError(f"{name} sampler: scramble must be one of "
                          f"{', '.join(map(repr, family.scrambles))}; got {scramble!r}")
     # the seed is hashed as one 32-bit word: larger values would wrap
-    seed = hashing.check_int(get("seed", 0), f"{name} sampler: seed", 0, 2 ** 32 - 1,
+    seed = validation.check_int(get("seed", 0), f"{name} sampler: seed", 0, 2 ** 32 - 1,
                              what=" (a 32-bit word)")
     params = {p.name: p.parse(props[p.name], f"{name} sampler: {p.name}")
               for p in family.properties if p.name in props}
@@ -115,7 +116,7 @@ def _read_properties(family: sequences.Family, props) -> dict:
     if family.own_table is not None and not table:
         raise ValueError(f"{name} sampler: table must be true: {family.own_table.why}")
     table_max_mb = _parse_table_max_mb(name, get("table_max_mb", family.table_max_mb))
-    max_count = hashing.check_int(get("max_sample_count", 0), f"{name} sampler: "
+    max_count = validation.check_int(get("max_sample_count", 0), f"{name} sampler: "
                                  "max_sample_count", 0, limit,
                                  what=f"{_power_text(limit)} (0: the sample count)")
     if max_count and max_count < count:
@@ -202,7 +203,7 @@ class LowdiscSampler:
             return self._mitsuba_base.set_sample_count(self, spp)
         family = self.family
         limit = family.count_limit
-        spp = hashing.check_int(spp, f"{self._label()}: sample_count", 1, limit,
+        spp = validation.check_int(spp, f"{self._label()}: sample_count", 1, limit,
                                 what=_power_text(limit))
         count = family.impl.check_count(spp, **self.config["params"])
         if count != spp:
@@ -221,7 +222,7 @@ class LowdiscSampler:
         points read in table order (the paper's proposal for adaptive sampling).
         """
         limit = self.family.count_limit
-        count = hashing.check_int(count, f"{self._label()}: max_sample_count", 0, limit,
+        count = validation.check_int(count, f"{self._label()}: max_sample_count", 0, limit,
                                   what=_power_text(limit))
         if count:
             self.family.impl.check_count(int(count), **self.config["params"])
@@ -229,7 +230,7 @@ class LowdiscSampler:
 
     def set_sample_offset(self, offset: int) -> None:
         """Start every pixel at sample index ``offset`` (passes, progressive rendering)."""
-        offset = hashing.check_int(offset, f"{self._label()}: sample_offset", 0)
+        offset = validation.check_int(offset, f"{self._label()}: sample_offset", 0)
         if offset and not self.family.extensible and not self.config["max_sample_count"]:
             extensible = [n for n in sequences.SAMPLER_NAMES
                           if sequences.record(n).extensible]

@@ -1,7 +1,7 @@
 """Mitsuba 3 textures of the two analytic test patterns (``lowdisc.patterns``): plugin types
 ``zoneplate`` (width, height, optional k) and ``diagonal_grid`` (width, height, spacing,
 line_width), after Doi, Yamaguchi and Chiba (1997), section 4. width and height are
-integers (``hashing.check_int``: 8.0 is refused); k is at most
+integers (``validation.check_int``: 8.0 is refused); k is at most
 ``patterns.zoneplate_max_k`` for the film and the variant's precision (beyond it the
 variant's floats cannot render the rings), and every error names the texture.
 
@@ -21,7 +21,7 @@ uniformly, so the textures also serve as emitters under next-event estimation.
 from __future__ import annotations
 
 from .. import patterns
-from ..sequences.hashing import check_int
+from ..validation import check_int
 
 
 def _parameter(props, name: str, default=None):

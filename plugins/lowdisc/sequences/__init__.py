@@ -70,6 +70,6 @@ def points(name: str, n: int, dim: int = 2, scramble: str = "none", seed: int = 
     ``seed`` keys the randomisation. Extra ``options`` go to the family (e.g.
     ``generator=`` for ``lattice``, ``trinomial=`` for ``gfsr``).
     """
-    from .hashing import check_int
+    from ..validation import check_int
     n, dim = check_int(n, "n", 0), check_int(dim, "dim", 1)
     return family(name).points(n, dim, scramble, seed, **options)

@@ -21,6 +21,7 @@ from typing import Any, Callable, Protocol, runtime_checkable
 
 import numpy as np
 
+from .. import validation
 from . import gfsr, halton, hammersley, hashing, jittered, lattice, pseudorandom, sobol
 
 
@@ -174,7 +175,7 @@ class Family:
         if self.default_scramble not in self.scrambles:
             raise ValueError(f"{where}: DEFAULT_SCRAMBLE {self.default_scramble!r} is not one "
                              f"of SCRAMBLES {self.scrambles}")
-        hashing.check_int(self.count_limit, f"{where}: count_limit", 1)
+        validation.check_int(self.count_limit, f"{where}: count_limit", 1)
         names = [p.name for p in self.properties]
         if len(set(names)) != len(names):
             raise ValueError(f"{where}: property names repeat: {names}")
@@ -222,18 +223,18 @@ def _parse_trinomial(value, label):
         parts = ()
     if len(parts) != 2:
         raise ValueError(f"{label} must be {form}, got {value!r}")
-    return tuple(hashing.check_int(v, f"{label} entry", 1) for v in parts)
+    return tuple(validation.check_int(v, f"{label} entry", 1) for v in parts)
 
 
 def _parse_delay(value, label):
     # the upper bound (the period 2^p - 1 of the trinomial) is gfsr.check_count's
-    return hashing.check_int(value, label, 1,
+    return validation.check_int(value, label, 1,
                              what=" below the trinomial's period 2^p - 1 (default 100 p + 1)")
 
 
 def _parse_generator(value, label):
     # coprimality with N (the sample count, or max_sample_count) is lattice.check_count's
-    return hashing.check_int(value, label, 1, what=" coprime with the lattice size N")
+    return validation.check_int(value, label, 1, what=" coprime with the lattice size N")
 
 
 def _parse_criterion(value, label):

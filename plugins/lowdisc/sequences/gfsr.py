@@ -33,6 +33,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .. import validation
 from . import arrays, gf2, hashing
 
 BITS = 32
@@ -96,7 +97,7 @@ def _params(trinomial, delay) -> tuple[int, int, int]:
         raise ValueError(f"trinomial ({p}, {q}): x^{p} + x^{q} + 1 is not primitive over GF(2); "
                          f"choose a primitive one, e.g. one of {KNOWN_PRIMITIVE}")
     d = default_delay(p) if delay is None else delay
-    d = hashing.check_int(d, "delay", 1, what=" (default 100 p + 1)")
+    d = validation.check_int(d, "delay", 1, what=" (default 100 p + 1)")
     period = (1 << p) - 1
     clash = next((k for k in range(1, BITS) if d * k % period == 0), None)
     if clash is not None:
@@ -214,7 +215,7 @@ def _jump_block(start: int, p: int, q: int, d: int) -> np.ndarray:
 def words(n: int, start: int = 0, *, trinomial=DEFAULT_TRINOMIAL, delay=None) -> np.ndarray:
     """Words u_start .. u_{start+n-1} (numpy uint32); any start >= 0 (a jump, then XORs)."""
     p, q, d = _params(trinomial, delay)
-    n, start = hashing.check_int(n, "n", 0), hashing.check_int(start, "start", 0)
+    n, start = validation.check_int(n, "n", 0), validation.check_int(start, "start", 0)
     buf = np.empty(max(n, p), dtype=np.uint32)
     buf[:p] = _initial_words(p, q, d) if start == 0 else _jump_block(start, p, q, d)
     _recur(buf, p, p, q)
@@ -227,7 +228,7 @@ def word_at(i, *, trinomial=DEFAULT_TRINOMIAL, delay=None):
     u0 = _initial_ints(p, q, d)
 
     def one(k) -> int:
-        poly, w, t = gf2.power_of_x(hashing.check_int(k, "i", 0), p, q), 0, 0
+        poly, w, t = gf2.power_of_x(validation.check_int(k, "i", 0), p, q), 0, 0
         while poly:
             if poly & 1:
                 w ^= u0[t]
@@ -263,8 +264,8 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
     """
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
-    dim = hashing.check_int(dim, "dim", 1)
-    n, start = hashing.check_int(n, "n", 0), hashing.check_int(start, "start", 0)
+    dim = validation.check_int(dim, "dim", 1)
+    n, start = validation.check_int(n, "n", 0), validation.check_int(start, "start", 0)
     w = words(int(n) * dim, int(start) * dim, trinomial=trinomial, delay=delay).reshape(-1, dim)
     if scramble != "none":
         for c in range(dim):
@@ -298,7 +299,7 @@ def release_tables() -> None:
 def table_words(count: int, trinomial=DEFAULT_TRINOMIAL, delay=None) -> np.ndarray:
     """The first ``count`` words u_0 .. u_{count-1} (read-only numpy uint32, cached)."""
     p, q, d = _params(trinomial, delay)
-    key = (p, q, d, hashing.check_int(count, "count", 0))
+    key = (p, q, d, validation.check_int(count, "count", 0))
     table = _TABLES.get(key)
     if table is None:
         # delay as given, not d: a default delay may exceed the period, an explicit one not

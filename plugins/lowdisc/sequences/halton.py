@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import validation
 from . import arrays, hashing, radical_inverse
 
 SCRAMBLES = ("none", "permute", "owen", "affine")
@@ -39,13 +40,9 @@ def _check_scramble(scramble: str) -> None:
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
 
 
-def _is_int(x) -> bool:
-    return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
-
-
 def base(dim: int) -> int:
     """The prime base of dimension ``dim`` (0 -> 2, 1 -> 3, 2 -> 5, ...)."""
-    if not _is_int(dim) or not 0 <= dim < MAX_DIM:
+    if not validation.is_int(dim) or not 0 <= dim < MAX_DIM:
         raise ValueError(f"dim must be an integer in 0..{MAX_DIM - 1}, got {dim!r}")
     return int(radical_inverse.PRIMES[dim])
 
@@ -59,11 +56,11 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
     ``n`` or ``start``: ``points(n)`` is a prefix of ``points(n + k)``.
     """
     _check_scramble(scramble)
-    if not _is_int(dim) or not 1 <= dim <= MAX_DIM:
+    if not validation.is_int(dim) or not 1 <= dim <= MAX_DIM:
         raise ValueError(f"dim must be an integer in 1..{MAX_DIM}, got {dim!r}")
-    if not _is_int(seed):
+    if not validation.is_int(seed):
         raise ValueError(f"seed must be an integer, got {seed!r}")
-    n, start = hashing.check_int(n, "n", 0), hashing.check_int(start, "start", 0)
+    n, start = validation.check_int(n, "n", 0), validation.check_int(start, "start", 0)
     if start + n > MAX_INDEX + 1:
         raise ValueError(f"need start + n <= 2^32; got n={n!r}, start={start!r}")
     index = np.arange(start, start + n, dtype=np.uint64).astype(np.uint32)
@@ -168,7 +165,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
         pk = hashing.hash_combine(hashing.word(key, like=j), pair_word)
     i = hashing.padding_index(j, pair, pk ^ 0x1, bits)
     if scramble == "none":
-        if not (_is_int(pixel) and pixel == 0):
+        if not (validation.is_int(pixel) and pixel == 0):
             i = i + hashing.word(pixel, like=j) * (cap & arrays.U32_MASK)
             # The global index is below pixels * cap + 2^bits when the caller says how
             # many pixels there are (the samplers do); else it can be any word. Digits

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..validation import check_int, is_int
+
 from . import arrays
 
 GOLDEN = 0x9E3779B9
@@ -101,23 +103,9 @@ def index_bits(n: int) -> int:
 MAX_COUNT = 1 << 32   # a pixel's samples are indexed by one word
 
 
-def _is_int(x) -> bool:
-    return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
-
-
-def check_int(value, name: str, lo: int, hi: int | None = None, what: str = "") -> int:
-    """``value`` as an int, or ValueError naming ``name`` and the range lo..hi (hi None: no
-    upper bound). One rule for every integer parameter of the package: Python or numpy
-    integers only (4.0, True and "4" are refused, not converted)."""
-    if not _is_int(value) or value < lo or (hi is not None and value > hi):
-        span = f"in {lo}..{hi}" if hi is not None else f">= {lo}"
-        raise ValueError(f"{name} must be an integer {span}{what}, got {value!r}")
-    return int(value)
-
-
 def check_count(n, name: str = "sample_count", limit: int = MAX_COUNT) -> int:
     """``n`` as an int, or ValueError unless it is an integer in 1..limit."""
-    if not _is_int(n) or not 1 <= n <= limit:
+    if not is_int(n) or not 1 <= n <= limit:
         top = "2^32" if limit == MAX_COUNT else str(limit)
         raise ValueError(f"{name} must be an integer in 1..{top}, got {n!r}")
     return int(n)
@@ -128,7 +116,7 @@ def check_capacity(n: int, capacity, limit: int = MAX_COUNT) -> int:
     which must be an integer in n..limit (a pixel extends, it never shrinks)."""
     if capacity is None:
         return int(n)
-    if not _is_int(capacity) or not n <= capacity <= limit:
+    if not is_int(capacity) or not n <= capacity <= limit:
         top = "2^32" if limit == MAX_COUNT else str(limit)
         raise ValueError(f"capacity must be None or an integer in {n}..{top} (at least the "
                          f"sample count), got {capacity!r}")
@@ -167,7 +155,7 @@ def padding_index(j, pair, key, bits: int):
     in pair 0 (the position in the pixel is the sequence's own prefix), ``shuffle_low_bits``
     of j keyed by ``key`` in later pairs. ``pair`` is a Python int, or a JIT word inside
     symbolic loops, where the choice is made per lane."""
-    if _is_int(pair):
+    if is_int(pair):
         return j if pair == 0 else shuffle_low_bits(j, key, bits)
     return arrays.select(pair == 0, j, shuffle_low_bits(j, key, bits))
 

@@ -31,6 +31,7 @@ import warnings
 
 import numpy as np
 
+from .. import validation
 from . import arrays, hashing
 
 SCRAMBLES = ("none",)
@@ -44,7 +45,7 @@ _ORDER_TAG = 0x0D3E
 def grid_shape(n: int, warn: bool = True) -> tuple[int, int]:
     """(rows, cols) of the jittering grid for N points: rows <= cols, rows * cols = N,
     rows the largest divisor of N not above sqrt(N)."""
-    n = hashing.check_int(n, "n", 1, MAX_POINTS, " (at most 2^30)")
+    n = validation.check_int(n, "n", 1, MAX_POINTS, " (at most 2^30)")
     rows = next(r for r in range(math.isqrt(n), 0, -1) if n % r == 0)
     cols = n // rows
     if warn and cols > ASPECT_WARNING * rows:
@@ -72,7 +73,7 @@ def _jitter(seed: int, index: np.ndarray, coordinate: int):
 
 def words(n: int, dim: int = 2, seed: int = 0) -> np.ndarray:
     """The N jittered points as words, numpy uint32, shape (N, dim) (see module doc)."""
-    dim = hashing.check_int(dim, "dim", 1)
+    dim = validation.check_int(dim, "dim", 1)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise ValueError(f"seed must be an integer (used modulo 2^32), got {seed!r}")
     dim = int(dim)

@@ -33,6 +33,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .. import validation
 from . import arrays, hashing
 
 MAX_POINTS = 1 << 24
@@ -49,11 +50,10 @@ _PAD_TAG = 0x1A7D
 
 # --- validation -------------------------------------------------------------------------
 
-_is_int = hashing._is_int  # integers only (hashing.check_int's rule): 4.0 is refused
 
 
 def _check_n(n) -> int:
-    if not _is_int(n) or not 1 <= n <= MAX_POINTS:
+    if not validation.is_int(n) or not 1 <= n <= MAX_POINTS:
         raise ValueError(f"n (the lattice size N) must be an integer in 1..{MAX_POINTS} "
                          f"(2^24), got {n!r}")
     return int(n)
@@ -61,7 +61,7 @@ def _check_n(n) -> int:
 
 def _check_generator(generator, n: int) -> int:
     top = max(1, n - 1)
-    if not _is_int(generator) or not 1 <= generator <= top:
+    if not validation.is_int(generator) or not 1 <= generator <= top:
         raise ValueError(f"generator must be an integer in 1..{top} for N = {n}, "
                          f"got {generator!r}")
     g = int(generator)
@@ -244,7 +244,7 @@ def korobov_multipliers(n: int, generator: int, dim: int) -> list[int]:
 def words(n: int, dim: int = 2, generator=None, criterion: str = "mindist") -> np.ndarray:
     """Unrotated words of the N-point lattice, numpy uint32, shape (N, dim)."""
     n = _check_n(n)
-    dim = hashing.check_int(dim, "dim", 1)
+    dim = validation.check_int(dim, "dim", 1)
     g = resolve_generator(n, generator, criterion)
     a = korobov_multipliers(n, g, int(dim))
     if dim > 2 and len(set(a)) < len(a):

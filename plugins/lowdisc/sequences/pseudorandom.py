@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import validation
 from . import arrays, hashing
 
 SCRAMBLES = ("none",)
@@ -45,8 +46,8 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0) -> np.nd
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be 'none' for the random sequence (its values are "
                          f"already random; change seed instead), got {scramble!r}")
-    n = hashing.check_int(n, "n", 0, MAX_POINTS, " (at most 2^32)")
-    dim = hashing.check_int(dim, "dim", 1)
+    n = validation.check_int(n, "n", 0, MAX_POINTS, " (at most 2^32)")
+    dim = validation.check_int(dim, "dim", 1)
     seed = _check_seed(seed)
     index = np.arange(int(n), dtype=np.uint64).astype(np.uint32)
     per_index = hashing.hash_words(seed, index)  # shared by every dimension

@@ -81,6 +81,7 @@ from functools import lru_cache
 import numpy as np
 
 from . import arrays, hashing
+from ..validation import is_int
 
 SCRAMBLES = ("none", "shift", "permute", "owen", "affine")
 WORD_BITS = 32
@@ -111,17 +112,13 @@ PRIMES = _first_primes(1024)
 PRIMES.setflags(write=False)
 
 
-def _is_int(x) -> bool:
-    return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
-
-
 def _is_prime(b: int) -> bool:
     return b >= 2 and all(b % p for p in range(2, int(b ** 0.5) + 1))
 
 
 def _check_base(base, scramble: str = "none") -> int:
     # Below 2^16 the Horner step's d (2^32 mod b) + r < b^2 fits in a word.
-    if not _is_int(base) or not 2 <= base < MAX_BASE:
+    if not is_int(base) or not 2 <= base < MAX_BASE:
         raise ValueError(f"base must be an integer in 2..{MAX_BASE - 1}, got {base!r}")
     base = int(base)
     if scramble in ("permute", "owen", "affine") and not _is_prime(base):
@@ -133,7 +130,7 @@ def _check_base(base, scramble: str = "none") -> int:
 def digit_count(base: int, max_index: int = MAX_INDEX) -> int:
     """Base-``base`` digits of ``max_index`` (at least 1): what indices <= max_index need."""
     base = _check_base(base)
-    if not _is_int(max_index) or not 0 <= max_index <= MAX_INDEX:
+    if not is_int(max_index) or not 0 <= max_index <= MAX_INDEX:
         raise ValueError(f"max_index must be an integer in 0..{MAX_INDEX}, got {max_index!r}")
     count, m = 1, int(max_index) // base
     while m:
@@ -143,7 +140,7 @@ def digit_count(base: int, max_index: int = MAX_INDEX) -> int:
 
 def _check_digits(digits, base: int) -> int:
     top = digit_count(base)
-    if not _is_int(digits) or not 1 <= digits <= top:
+    if not is_int(digits) or not 1 <= digits <= top:
         raise ValueError(f"digits must be an integer in 1..{top} for base {base} "
                          f"(the digits of a 32-bit index), got {digits!r}")
     return int(digits)
@@ -318,10 +315,10 @@ def _grouped_terms(index, base: int, digits: int) -> list:
 def _as_key(seed, like):
     """``seed`` (an int or word array) as a word array of the kind of ``like``."""
     if arrays.is_jit(like) and not arrays.is_jit(seed):
-        if _is_int(seed):
+        if is_int(seed):
             return type(like)(int(seed) & arrays.U32_MASK)
         return type(like)(arrays.u32(seed))
-    if _is_int(seed):
+    if is_int(seed):
         return hashing.word(int(seed))
     return seed if arrays.is_jit(seed) else arrays.u32(seed)
 

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import validation
 from . import arrays, hashing
 
 MAX_DIM = 1024
@@ -150,10 +151,10 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
     if order not in ("natural", "gray"):
         raise ValueError(f"order must be 'natural' or 'gray', not {order!r}")
-    if not hashing._is_int(dim) or not 1 <= dim <= MAX_DIM:
+    if not validation.is_int(dim) or not 1 <= dim <= MAX_DIM:
         raise ValueError(f"dim must be an integer in 1..{MAX_DIM}, got {dim!r}")
     n = hashing.check_count(n, "n")
-    if not hashing._is_int(start) or not 0 <= start <= hashing.MAX_COUNT - n:
+    if not validation.is_int(start) or not 0 <= start <= hashing.MAX_COUNT - n:
         raise ValueError(f"start must be an integer in 0..2^32 - n (n = {n}: the points are "
                          f"indexed by one word), got {start!r}")
     if order == "natural" and not shuffle:
