@@ -210,7 +210,8 @@ def cmd_study(args) -> int:
 
 def _study_config(args):
     """The StudyConfig the study options ask for (see the module docstring), checked."""
-    from .study.specs import BY_LABEL, MAX_REPEATS, MAX_SIZE, MAX_LANES, PATTERNS, StudyConfig
+    from . import patterns
+    from .study.specs import BY_LABEL, MAX_REPEATS, MAX_SIZE, MAX_LANES, StudyConfig
     config = StudyConfig.full() if args.full else StudyConfig.quick()
     if args.parts is not None:
         config.parts = _names(args.parts, "--parts", StudyConfig.quick().parts, "part")
@@ -223,7 +224,7 @@ def _study_config(args):
     if args.scenes is not None:
         scenes = _names(args.scenes, "--scenes",
                         _part_scenes("patterns") + _part_scenes("lights"), "scene")
-        config.patterns = tuple(s for s in scenes if s in PATTERNS)
+        config.patterns = tuple(s for s in scenes if s in patterns.names())
         config.light_scenes = tuple(s for s in scenes if s in _part_scenes("lights"))
         config.adaptive_scenes = tuple(s for s in scenes if s in _part_scenes("adaptive"))
     if args.spp is not None:
@@ -258,10 +259,10 @@ def _runnable(labels, part: str) -> tuple[str, ...]:
 
 def _part_scenes(part: str) -> tuple[str, ...]:
     """The scenes part ``part`` can render: adaptive needs an exact reference."""
+    from .patterns import names
     from .study.lights import LIGHT_SCENES
-    from .study.specs import PATTERNS
     exact = tuple(s for s, (_, reference) in LIGHT_SCENES.items() if reference == "exact")
-    return {"lights": tuple(LIGHT_SCENES), "adaptive": PATTERNS + exact}.get(part, PATTERNS)
+    return {"lights": tuple(LIGHT_SCENES), "adaptive": names() + exact}.get(part, names())
 
 
 def _selection(config, part: str) -> tuple[tuple, tuple]:

@@ -33,6 +33,8 @@ from __future__ import annotations
 
 import math
 import numbers
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -244,3 +246,100 @@ def diagonal_grid(x, y, spacing: float = 16.0, line_width: float = 0.5):
     on_line = (_distance_to_multiple(ops, x + y, spacing) < half) | \
         (_distance_to_multiple(ops, x - y, spacing) < half)
     return ops.indicator(on_line, x)
+
+
+# --- the registry: one record per pattern ---
+#
+# Everything that lists or branches on pattern names (the study's specs and jobs, the
+# command line's --scenes, progressive rendering, the report, the tests) reads this
+# registry, so a new pattern is one ``register(Pattern(...))``: an image function and its
+# exact pixel averages. Without its own texture and scene file it renders through the
+# generic ``lowdisc_pattern`` texture (lowdisc.mitsuba.textures), which looks the pattern
+# up here by name, in ``scenes/pattern.xml``.
+
+GENERIC_TEXTURE = "lowdisc_pattern"
+GENERIC_SCENE = "pattern"
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """One analytic test pattern.
+
+    ``image(x, y, width, height)``: the pattern at film points (pixel units, numpy float64
+    or Dr.Jit Float, as ``zoneplate``), values in [0, 1]. ``reference(width, height)``:
+    its exact pixel averages, float64 [row, column]. ``texture``: the Mitsuba texture type
+    that renders it; ``scene``: its scene in scenes/ (without .xml), which takes
+    ``$sampler``, ``$spp``, ``$width``, ``$height`` (and ``$pattern`` for the generic one).
+    """
+    name: str
+    image: Callable
+    reference: Callable
+    texture: str = GENERIC_TEXTURE
+    scene: str = GENERIC_SCENE
+    description: str = ""
+
+    @property
+    def scene_params(self) -> dict:
+        """The scene's XML parameters beyond sampler, spp and size."""
+        return {"pattern": self.name} if self.scene == GENERIC_SCENE else {}
+
+    def load(self, sampler: str, spp: int, size: int, sampler_props: dict | None = None):
+        """This pattern's scene at ``size`` x ``size`` pixels (``mitsuba.scenes.load_scene``)."""
+        from .mitsuba.scenes import load_scene
+        return load_scene(self.scene, sampler=sampler, spp=spp, sampler_props=sampler_props,
+                          width=size, height=size, **self.scene_params)
+
+
+_REGISTRY: dict[str, Pattern] = {}
+
+
+def register(pattern: Pattern, replace: bool = False) -> Pattern:
+    """Add ``pattern`` to the registry (``replace``: allow overwriting a name)."""
+    if not isinstance(pattern, Pattern):
+        raise TypeError(f"register() takes a Pattern, got {type(pattern).__name__}")
+    if pattern.name in _REGISTRY and not replace:
+        raise ValueError(f"pattern {pattern.name!r} is already registered")
+    _REGISTRY[pattern.name] = pattern
+    return pattern
+
+
+def unregister(name: str) -> None:
+    """Remove pattern ``name`` (tests register toy patterns for one test)."""
+    _REGISTRY.pop(name, None)
+
+
+def names() -> tuple[str, ...]:
+    """The registered patterns' names, in registration order."""
+    return tuple(_REGISTRY)
+
+
+def get(name: str) -> Pattern:
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown pattern {name!r}; choose from {', '.join(_REGISTRY)}")
+    return _REGISTRY[name]
+
+
+def _zoneplate_image(x, y, width, height):
+    return zoneplate(x, y, width, height)
+
+
+def _zoneplate_reference(width, height):
+    from . import references        # references import this module's checks
+    return references.zoneplate(width, height)
+
+
+def _grid_image(x, y, width, height):
+    return diagonal_grid(x, y)
+
+
+def _grid_reference(width, height):
+    from . import references
+    return references.diagonal_grid(width, height)
+
+
+# The paper's two, with their own textures (they take parameters: k; spacing, line_width)
+# and scene files; in the study at their defaults.
+register(Pattern("zoneplate", _zoneplate_image, _zoneplate_reference, texture="zoneplate",
+                 scene="zoneplate", description="circular zone plate, k = pi / width"))
+register(Pattern("diagonal_grid", _grid_image, _grid_reference, texture="diagonal_grid",
+                 scene="diagonal_grid", description="diagonal grid, spacing 16, lines 0.5 px"))

@@ -1,7 +1,9 @@
 """Mitsuba 3 textures of the two analytic test patterns (``lowdisc.patterns``): plugin types
 ``zoneplate`` (width, height, optional k) and ``diagonal_grid`` (width, height, spacing,
-line_width), after Doi, Yamaguchi and Chiba (1997), section 4. width and height are
-integers (``hashing.check_int``: 8.0 is refused); k is at most
+line_width), after Doi, Yamaguchi and Chiba (1997), section 4, and ``lowdisc_pattern``
+(width, height, pattern), which renders any pattern of the registry
+(``lowdisc.patterns.register``) by name, so that a new pattern needs no texture here.
+width and height are integers (``hashing.check_int``: 8.0 is refused); k is at most
 ``patterns.zoneplate_max_k`` for the film and the variant's precision (beyond it the
 variant's floats cannot render the rings), and every error names the texture.
 
@@ -173,11 +175,35 @@ def _classes():
         def describe(self):
             return f"{super().describe()}, spacing={self.spacing!r}, line_width={self.line_width!r}"
 
-    return {"zoneplate": ZonePlateTexture, "diagonal_grid": DiagonalGridTexture}
+    class RegisteredPatternTexture(PatternTexture):
+        """Any pattern of the registry (``patterns.register``), named by its ``pattern``
+        parameter: a new pattern renders without a texture class of its own."""
+
+        kind = patterns.GENERIC_TEXTURE
+
+        def __init__(self, props):
+            super().__init__(props)
+            if "pattern" not in props:
+                raise ValueError(f"pattern is required: the name of a registered pattern "
+                                 f"({', '.join(patterns.names())}; {self.kind} texture)")
+            self.pattern = _named(self.kind, patterns.get, props["pattern"])
+
+        def value(self, x, y):
+            return self.pattern.image(x, y, self.width, self.height)
+
+        def reference(self):
+            return self.pattern.reference(self.width, self.height)
+
+        def describe(self):
+            return f"{super().describe()}, pattern={self.pattern.name!r}"
+
+    return {"zoneplate": ZonePlateTexture, "diagonal_grid": DiagonalGridTexture,
+            patterns.GENERIC_TEXTURE: RegisteredPatternTexture}
 
 
 def register() -> None:
-    """Register ``zoneplate`` and ``diagonal_grid`` for the active Mitsuba variant."""
+    """Register ``zoneplate``, ``diagonal_grid`` and ``lowdisc_pattern`` for the active
+    Mitsuba variant."""
     import mitsuba as mi
     if mi.variant() is None:
         raise RuntimeError("lowdisc.mitsuba.textures.register(): no Mitsuba variant is "

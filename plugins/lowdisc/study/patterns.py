@@ -4,7 +4,7 @@ One job renders one (pattern, sampler, spp) at one image size: a warm-up render 
 the Python plugins and compiles the kernel, or loads it from Dr.Jit's cache), then one timed
 render per seed, and more timed renders with throw-away seeds until ``repeats`` timings
 exist. Each seed's image is written as EXR and scored against the exact pixel averages
-(``lowdisc.references``) and against the paper's protocol, a jittered (``stratified``)
+(each pattern's ``reference`` in ``lowdisc.patterns``) and against the paper's protocol, a jittered (``stratified``)
 render at 256 spp.
 """
 
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import references
+from .. import patterns
 from .specs import SamplerSpec
 
 PAPER_REFERENCE_SPP = 256
@@ -22,17 +22,11 @@ PAPER_REFERENCE_SEED = 977
 
 
 def exact_reference(pattern: str, size: int) -> np.ndarray:
-    if pattern == "zoneplate":
-        return references.zoneplate(size, size)
-    if pattern == "diagonal_grid":
-        return references.diagonal_grid(size, size)
-    raise ValueError(f"unknown pattern {pattern!r}; choose zoneplate or diagonal_grid")
+    return patterns.get(pattern).reference(size, size)
 
 
 def load_pattern_scene(pattern: str, spec: SamplerSpec, spp: int, size: int):
-    from ..mitsuba.scenes import load_scene
-    return load_scene(pattern, sampler=spec.type, spp=spp, sampler_props=spec.props_dict,
-                      width=size, height=size)
+    return patterns.get(pattern).load(spec.type, spp, size, spec.props_dict)
 
 
 def paper_reference(pattern: str, size: int, out_dir: Path) -> np.ndarray:

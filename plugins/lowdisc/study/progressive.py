@@ -82,12 +82,11 @@ def fig12_job(labels, *, variant: str, out_dir: Path) -> list[dict]:
 
 
 def _load(scene: str, spec: SamplerSpec, size: int):
+    from .. import patterns
     from ..mitsuba.scenes import load_scene, plane_light_reference
-    from .patterns import exact_reference
-    if scene in ("zoneplate", "diagonal_grid"):
-        loaded = load_scene(scene, sampler=spec.type, spp=4, sampler_props=spec.props_dict,
-                            width=size, height=size)
-        return loaded, exact_reference(scene, size)
+    from .patterns import exact_reference, load_pattern_scene
+    if scene in patterns.names():
+        return load_pattern_scene(scene, spec, 4, size), exact_reference(scene, size)
     loaded = load_scene(scene, sampler=spec.type, spp=4, sampler_props=spec.props_dict,
                         width=size, height=size)
     return loaded, plane_light_reference(loaded)

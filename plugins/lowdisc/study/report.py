@@ -146,8 +146,8 @@ def _paper_comparison(doc, config, summary, ps):
     doc.heading("Beside the paper's numbers", 3)
     doc.para("Units differ (1997 CPU seconds, an unstated pixel scale), so we compare ratios "
              "to rand() at the same spp and orderings. Ratios below 1 beat rand().")
-    for pattern in ("zoneplate", "diagonal_grid"):
-        if not any(k[0] == pattern for k in summary):
+    for pattern in config.patterns:     # those the paper has numbers for
+        if pattern not in paper.TIME or not any(k[0] == pattern for k in summary):
             continue
         header = ["method"] + [f"{n}: {what}" for n in paper.SPP
                                for what in ("time paper", "time ours", "RMS paper", "RMS ours")]

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .. import patterns as _patterns
+
 LOWDISC_TYPES = ("sobol", "gfsr", "lattice", "hammersley", "halton")
 
 # Bounds of one study run, checked before anything renders (``lowdisc study`` refuses
@@ -121,7 +123,9 @@ def spec(label: str) -> SamplerSpec:
     return BY_LABEL[label]
 
 
-PATTERNS = ("zoneplate", "diagonal_grid")
+# The study's default patterns: those registered when it is imported (the paper's two);
+# the command line's --scenes takes any registered since (lowdisc.patterns.names()).
+PATTERNS = _patterns.names()
 
 
 @dataclass
