@@ -190,10 +190,11 @@ def _check_writable_dir(out: Path) -> None:
 
 # -- lowdisc study --------------------------------------------------------------------
 
-OPTION_PARTS = {    # options that only some parts use
-    "--seeds": ("patterns", "curves", "lights", "adaptive"),
-    "--repeats": ("patterns", "curves", "lights", "tables"),
-}
+def _option_parts() -> dict[str, tuple[str, ...]]:
+    """{option: the parts that use it} for the options only some parts use (``Part.options``)."""
+    from .study.parts import registry
+    return {option: tuple(name for name, part in registry().items() if option in part.options)
+            for option in ("--seeds", "--repeats")}
 
 
 def cmd_study(args) -> int:
@@ -211,10 +212,11 @@ def cmd_study(args) -> int:
 def _study_config(args):
     """The StudyConfig the study options ask for (see the module docstring), checked."""
     from . import patterns
+    from .study import parts as study_parts
     from .study.specs import BY_LABEL, MAX_REPEATS, MAX_SIZE, MAX_LANES, StudyConfig
     config = StudyConfig.full() if args.full else StudyConfig.quick()
     if args.parts is not None:
-        config.parts = _names(args.parts, "--parts", StudyConfig.quick().parts, "part")
+        config.parts = _names(args.parts, "--parts", study_parts.names(), "part")
     if args.samplers is not None:
         labels = _names(args.samplers, "--samplers", tuple(BY_LABEL), "sampler")
         config.samplers = config.curve_samplers = config.light_samplers = labels
@@ -222,8 +224,8 @@ def _study_config(args):
         config.adaptive_samplers = _runnable(labels, "adaptive")
         config.table_samplers = _runnable(labels, "tables")
     if args.scenes is not None:
-        scenes = _names(args.scenes, "--scenes",
-                        _part_scenes("patterns") + _part_scenes("lights"), "scene")
+        every = (s for part in study_parts.registry() for s in _part_scenes(part))
+        scenes = _names(args.scenes, "--scenes", tuple(dict.fromkeys(every)), "scene")
         config.patterns = tuple(s for s in scenes if s in patterns.names())
         config.light_scenes = tuple(s for s in scenes if s in _part_scenes("lights"))
         config.adaptive_scenes = tuple(s for s in scenes if s in _part_scenes("adaptive"))
@@ -244,7 +246,7 @@ def _study_config(args):
                                   "timed renders per configuration; the paper's size has 5")
     _keep_runnable_parts(config, args)
     _check_all_used(config, args)
-    for option, parts in OPTION_PARTS.items():
+    for option, parts in _option_parts().items():
         if getattr(args, option[2:]) is not None and not set(parts) & set(config.parts):
             raise UsageError(f"{option} applies to the {', '.join(parts)} parts, not to "
                              f"--parts {','.join(config.parts)}")
@@ -258,22 +260,16 @@ def _runnable(labels, part: str) -> tuple[str, ...]:
 
 
 def _part_scenes(part: str) -> tuple[str, ...]:
-    """The scenes part ``part`` can render: adaptive needs an exact reference."""
-    from .patterns import names
-    from .study.lights import LIGHT_SCENES
-    exact = tuple(s for s, (_, reference) in LIGHT_SCENES.items() if reference == "exact")
-    return {"lights": tuple(LIGHT_SCENES), "adaptive": names() + exact}.get(part, names())
+    """The scenes part ``part`` can render (``Part.scenes``: adaptive needs an exact
+    reference, tables a pattern's own scene file)."""
+    from .study.parts import registry
+    return registry()[part].scenes()
 
 
 def _selection(config, part: str) -> tuple[tuple, tuple]:
-    """(scenes, samplers) that part ``part`` of ``config`` renders."""
-    if part == "lights":
-        return config.light_scenes, config.light_samplers
-    if part == "adaptive":
-        return config.adaptive_scenes, config.adaptive_samplers
-    samplers = {"patterns": config.samplers, "tables": config.table_samplers,
-                "curves": tuple(s for s in config.curve_samplers if s in config.samplers)}
-    return config.patterns, samplers[part]
+    """(scenes, samplers) that part ``part`` of ``config`` renders (``Part.selection``)."""
+    from .study.parts import registry
+    return registry()[part].selection(config)
 
 
 def _keep_runnable_parts(config, args) -> None:
@@ -301,11 +297,11 @@ def _keep_runnable_parts(config, args) -> None:
 
 def _check_all_used(config, args) -> None:
     """Every scene and sampler named is rendered by some part of the run."""
-    scenes, samplers = set(), set(config.fig12_samplers if "adaptive" in config.parts else ())
+    from .study.parts import registry
+    scenes, samplers = set(), set()
     for part in config.parts:
-        part_scenes, part_samplers = _selection(config, part)
-        scenes |= set(part_scenes)
-        samplers |= set(part_samplers)
+        scenes |= set(_selection(config, part)[0])
+        samplers |= set(registry()[part].used_samplers(config))
     for option, used in (("--scenes", scenes), ("--samplers", samplers)):
         text = getattr(args, option[2:])
         unused = [name for name in _entries(text, option) if name not in used] if text else []
@@ -323,32 +319,20 @@ def _max_seeds() -> int:
 
 
 def _renders(config) -> list[tuple]:
-    """(part, size, spp, sampler labels, what) of every render pass the study makes."""
-    from .study.lights import LIGHT_SCENES
-    from .study.patterns import PAPER_REFERENCE_SPP
-    parts, out = config.parts, []
-    if "patterns" in parts or "curves" in parts:
-        out.append(("patterns" if "patterns" in parts else "curves", config.size,
-                    PAPER_REFERENCE_SPP, ("stratified",), "its paper references"))
-    for part, spps in (("patterns", config.spp), ("curves", config.curve_spp),
-                       ("lights", config.light_spp), ("tables", config.table_spp)):
-        if part in parts:
-            size = config.light_size if part == "lights" else config.size
-            out += [(part, size, n, _selection(config, part)[1], "") for n in spps]
-    if "lights" in parts and any(LIGHT_SCENES[s][1] == "render" for s in config.light_scenes):
-        out.append(("lights", config.light_size, config.light_reference_spp, ("independent",),
-                    "its Cornell-box references"))
-    if "adaptive" in parts:
-        top = max(config.adaptive_uniform_spp + (config.adaptive_max_spp,))
-        out.append(("adaptive", config.adaptive_size, top, config.adaptive_samplers, ""))
-    return out
+    """(part, size, spp, sampler labels, what) of every render pass the study makes
+    (``Part.renders``)."""
+    from .study.parts import registry
+    return [(name, *render) for name, part in registry().items() if name in config.parts
+            for render in part.renders(config)]
 
 
 def _check_renders(config) -> None:
-    """Every render pass fits MAX_LANES and its samplers' limits; the point sets whose
-    exact discrepancy is computed are small enough; adaptive's counts fit its rounds."""
+    """Every render pass fits MAX_LANES and its samplers' limits, and each part's own
+    checks pass (``Part.check``: the patterns part's point sets whose exact discrepancy is
+    computed are small enough; adaptive's counts fit its rounds)."""
     import math
-    from .study.specs import MAX_DISCREPANCY_POINTS, MAX_LANES, spec
+    from .study.parts import registry
+    from .study.specs import MAX_LANES, spec
     for part, size, spp, labels, what in _renders(config):
         lanes = size * size * spp
         if lanes > MAX_LANES:
@@ -358,23 +342,12 @@ def _check_renders(config) -> None:
                 f"{' for ' + what if what else ''}, {lanes} samples in one pass, more than "
                 f"2^30 = {MAX_LANES} (Mitsuba allows 2^32, and samplers may round spp up); "
                 f"{fix} (at {spp} spp --size may be at most {math.isqrt(MAX_LANES // spp)})")
-    if "patterns" in config.parts:
-        for n in config.spp:
-            if n > MAX_DISCREPANCY_POINTS:
-                raise UsageError(
-                    f"--spp {n}: the patterns part computes the exact discrepancy of each "
-                    f"pixel's points, O(spp^2), so its spp must be at most "
-                    f"{MAX_DISCREPANCY_POINTS} (2^16)")
-    if "adaptive" in config.parts:
-        r = config.adaptive_replicates
-        for n in config.adaptive_uniform_spp + (config.adaptive_max_spp,):
-            per = n // r
-            if n % r or per < 2 or per & (per - 1):
-                raise UsageError(
-                    f"--spp {n}: the adaptive part renders {r} replicates whose sample "
-                    f"counts double from 2, so its spp must be {r} x a power of two, at least "
-                    f"{2 * r} ({2 * r}, {4 * r}, {8 * r}, ...); leave adaptive out of --parts "
-                    "for other counts")
+    for name, part in registry().items():
+        if name in config.parts and part.check is not None:
+            try:
+                part.check(config)
+            except ValueError as err:
+                raise UsageError(str(err)) from None
     for part, size, spp, labels, what in _renders(config):
         for label in labels:
             try:

@@ -7,6 +7,9 @@ solid angle), scored against exact references for the planes (Lambert's formula)
 high-count render for the Cornell boxes. Two measurements need no scene: the paper's
 Figs. 7-11 (the directions each sampler gives over one spherical triangle) and the time
 that sample generation plus Arvo's map takes per sampler.
+
+The part's record (``PART``, see ``parts``) gives these jobs and the report section:
+error against time per scene and strategy, the generation timings and the figures.
 """
 
 from __future__ import annotations
@@ -18,7 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import images
-from .specs import SamplerSpec
+from .parts import Part, bind
+from .reporting import group, label_axes, pyplot, save_plot
+from .runner import Job
+from .specs import SamplerSpec, spec
 
 LIGHT_SCENES = {            # scene -> colour mode it needs, reference kind
     "plane_large_triangle": ("mono", "exact"),
@@ -177,3 +183,151 @@ def generation_timing_job(spec: SamplerSpec, *, lanes: int, spp: int, repeats: i
              "scramble": spec.scramble, "group": spec.group, "lanes": int(lanes),
              "spp": int(spp), "spp_rendered": int(n), "variant": variant,
              "time_median_s": float(np.median(times)), "time_repeats": repeats}]
+
+
+# -- the part ---------------------------------------------------------------------------
+
+def jobs(config, job_id, out_dir) -> list[Job]:
+    out = []
+    for scene in config.light_scenes:
+        colour = LIGHT_SCENES[scene][0]
+        for n in config.light_spp:
+            for label in config.light_samplers:
+                for strategy in STRATEGIES:
+                    jid = job_id(colour=colour, kind="light", scene=scene, sampler=label,
+                                 spp=n, reference_spp=config.light_reference_spp,
+                                 strategy=strategy, size=config.light_size,
+                                 seeds=list(config.seeds), repeats=config.repeats)
+                    out.append(Job(jid, "lights", colour, f"{scene} {strategy} {label} {n} spp",
+                                   bind(render_job, scene, spec(label), n, strategy,
+                                        seeds=config.seeds, repeats=config.repeats,
+                                        size=config.light_size, out_dir=out_dir,
+                                        reference_spp=config.light_reference_spp)))
+    out.append(Job(job_id(colour="rgb", kind="sphere_points", counts=[256, 1024]),
+                   "lights", "rgb", "spherical-triangle point figures",
+                   bind(figures_job, out_dir=out_dir)))
+    for label in dict.fromkeys(config.light_samplers + ("sobol-none", "independent")):
+        jid = job_id(colour="rgb", kind="generation", sampler=label,
+                     lanes=config.generation_lanes, spp=256,
+                     repeats=max(3, config.repeats), timed="kernel: generation + map")
+        out.append(Job(jid, "lights", "rgb", f"generation + Arvo map {label}",
+                       bind(generation_timing_job, spec(label), lanes=config.generation_lanes,
+                            spp=256, repeats=max(3, config.repeats))))
+    return out
+
+
+def _renders(config) -> list[tuple]:
+    out = [(config.light_size, n, config.light_samplers, "") for n in config.light_spp]
+    if any(LIGHT_SCENES[s][1] == "render" for s in config.light_scenes):
+        out.append((config.light_size, config.light_reference_spp, ("independent",),
+                    "its Cornell-box references"))
+    return out
+
+
+def report(doc, config, rows, out_dir):
+    findings = []
+    lr = [r for r in rows if r["part"] == "lights"]
+    gen = [r for r in rows if r["part"] == "generation"]
+    sph = [r for r in rows if r["part"] == "sphere_points"]
+    if not (lr or gen or sph):
+        return findings
+    doc.heading("3D sampling: spherical-triangle and -rectangle light sampling")
+    if lr:
+        plt = pyplot()
+        doc.para(f"Direct illumination (`lowdisc_direct`, MIS with BSDF sampling) at "
+                 f"{config.light_size}x{config.light_size}, each light sampled by area "
+                 "(Mitsuba's own) or by solid angle (Arvo for triangles, Urena et al. for "
+                 "rectangles), driven by the scene's sampler. RMSE against the reference "
+                 "named per scene, relative to the reference's RMS pixel value; time is "
+                 "the median render time.")
+        summary = {}
+        for (scene, strat, s, n), rs in group(lr, "scene", "light_sampling", "sampler",
+                                               "spp").items():
+            summary[(scene, strat, s, n)] = {
+                "rmse": float(np.mean([r["rmse"] for r in rs])) / rs[0]["reference_rms"],
+                "time": rs[0]["time_median_s"], "nan": sum(r["nan_pixels"] for r in rs),
+                "reference": rs[0]["reference"]}
+        scenes = [s for s in config.light_scenes if any(k[0] == s for k in summary)]
+        spps = sorted({k[3] for k in summary})
+        fig, axes = plt.subplots(1, len(scenes), figsize=(5.2 * len(scenes), 4.4), squeeze=False)
+        for ax, scene in zip(axes[0], scenes):
+            labels = [s for s in config.light_samplers if any(k[0] == scene and k[2] == s
+                                                             for k in summary)]
+            table = []
+            for s in labels:
+                for strat in ("area", "solid_angle"):
+                    cells = [s, strat]
+                    pts = []
+                    for n in spps:
+                        v = summary.get((scene, strat, s, n))
+                        cells.append("-" if v is None else f"{v['rmse']:.3g} ({v['time']:.3f} s)")
+                        if v:
+                            pts.append((v["time"], v["rmse"]))
+                    table.append(cells)
+                    if len(pts) >= 2:
+                        pts = np.array(sorted(pts))
+                        ax.loglog(pts[:, 0], pts[:, 1], "o-" if strat == "solid_angle" else "x--",
+                                  ms=3, label=f"{s} {strat}")
+            ref_kind = next(v["reference"] for k, v in summary.items() if k[0] == scene)
+            nans = sum(v["nan"] for k, v in summary.items() if k[0] == scene)
+            doc.table(["sampler", "light sampling"] + [f"{n} spp" for n in spps], table,
+                      f"{scene}: relative RMSE (median time); reference: {ref_kind}; "
+                      f"NaN pixels over all renders: {nans}.")
+            label_axes(ax, scene, "render time (s)", "relative RMSE", 6, title_size=9)
+            n = max(spps)
+            for s in labels:
+                a = summary.get((scene, "area", s, n))
+                b = summary.get((scene, "solid_angle", s, n))
+                if a and b and s == labels[0]:
+                    ratio = a["rmse"] / b["rmse"]
+                    how = (f"{ratio:.2f}x lower error than" if ratio >= 1 else
+                           f"{1 / ratio:.2f}x higher error than")
+                    findings.append(
+                        f"**{scene}, {n} spp, `{s}`:** solid-angle sampling gives {how} "
+                        f"area sampling at {b['time'] / a['time']:.2f}x the time.")
+        doc.figure(save_plot(fig, out_dir, "lights_error_vs_time.png", 100),
+                   "Relative RMSE against time per light scene; solid lines solid-angle "
+                   "sampling, dashed area sampling.")
+    if gen:
+        base = next((r["time_median_s"] for r in gen if r["sampler"] == "independent"), None)
+        table = []
+        for r in sorted(gen, key=lambda r: r["time_median_s"]):
+            ratio = r["time_median_s"] / base if base else float("nan")
+            table.append([r["sampler"], r["spp_rendered"], f"{r['time_median_s'] * 1e3:.2f}",
+                          f"{ratio:.2f}"])
+        lanes = gen[0]["lanes"]
+        doc.table(["sampler", "samples per pixel", "ms", "x independent"], table,
+                  f"Sample generation plus Arvo's map for {lanes} samples in one kernel "
+                  f"(`{gen[0]['variant']}`), median of {gen[0]['time_repeats']}.")
+        sob = next((r for r in gen if r["sampler"] == "sobol-none"), None)
+        if sob and base:
+            faster = (base / sob["time_median_s"] - 1) * 100
+            findings.append(
+                f"**The paper's \"Sobol about 47% faster than rand()\" (section 5.1):** "
+                f"generating {lanes} samples and mapping them takes unrandomised Sobol "
+                f"{sob['time_median_s'] * 1e3:.2f} ms against {base * 1e3:.2f} ms for "
+                f"Mitsuba's independent sampler, {'%.0f%% faster' % faster if faster > 0 else '%.0f%% slower' % -faster}. "
+                "In a JIT renderer both are a few integer operations fused into the "
+                "kernel; the 1997 gap came from calling rand() per number.")
+    if sph:
+        doc.heading("The paper's Figs. 7-11: directions on one spherical triangle", 3)
+        for name in dict.fromkeys(r["sampler"] for r in sph):
+            rs = [r for r in sph if r["sampler"] == name]
+            cap = ", ".join(f"N={r['n']}: D* of the inverse-mapped points "
+                            f"{r['star_discrepancy_u']:.4f}, coincident directions "
+                            f"{r['coincident_pairs']}" for r in rs)
+            doc.figure(rs[0]["figure"], f"{name}: {cap}")
+        ld = [r for r in sph if r["sampler"] not in ("random", "jittered")]
+        coincide = sum(r["coincident_pairs"] for r in ld)
+        counts = sorted({r["n"] for r in ld})
+        findings.append(f"**Do samples coincide (section 5.1)?** Over every low-discrepancy "
+                        f"sequence at N = {', '.join(map(str, counts))}: {coincide} coincident "
+                        "directions" + (" (Arvo's map is a bijection, so distinct points stay "
+                                        "distinct): the paper's claim holds." if coincide == 0
+                                        else ": the paper's claim does not hold."))
+    return findings
+
+
+PART = Part("lights", jobs, report, scenes=lambda: tuple(LIGHT_SCENES),
+            selection=lambda config: (config.light_scenes, config.light_samplers),
+            renders=_renders, options=("--seeds", "--repeats"))

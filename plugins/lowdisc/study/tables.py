@@ -5,13 +5,20 @@ in the kernel and reading them from a table (the sampler's ``table`` option), al
 the two renders so that machine load affects both alike; it reports both medians, their
 ratio and the table's size. GFSR has no table-free kernel form (each word depends on the
 words before it), so its row shows the table alone.
+
+The part's record (``PART``, see ``parts``) gives these jobs and the report section. A
+table job loads the scene named after its pattern, so this part renders the patterns with
+a scene file of their own (``Pattern.scene``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .specs import SamplerSpec
+from . import paper
+from .parts import Part, bind
+from .runner import Job
+from .specs import SamplerSpec, spec
 
 
 def table_job(pattern: str, spec: SamplerSpec, spp: int, *, size: int, repeats: int,
@@ -46,3 +53,89 @@ def table_job(pattern: str, spec: SamplerSpec, spp: int, *, size: int, repeats: 
              "table_over_generated": (median[True] / median[False]) if False in median else None,
              "table_bytes": nbytes,
              "images_identical": identical}]
+
+
+# -- the part ---------------------------------------------------------------------------
+
+def _scenes() -> tuple:
+    from .. import patterns
+    return tuple(name for name in patterns.names() if patterns.get(name).scene == name)
+
+
+def jobs(config, job_id, out_dir) -> list[Job]:
+    out = []
+    for pattern in config.patterns:
+        if pattern not in _scenes():
+            continue
+        for n in config.table_spp:
+            for label in config.table_samplers:
+                jid = job_id(colour="mono", kind="table", scene=pattern, sampler=label, spp=n,
+                             size=config.size, repeats=config.repeats)
+                out.append(Job(jid, "tables", "mono", f"table {pattern} {label} {n} spp",
+                               bind(table_job, pattern, spec(label), n, size=config.size,
+                                    repeats=config.repeats)))
+    return out
+
+
+def report(doc, config, rows, out_dir):
+    tr = [r for r in rows if r["part"] == "tables"]
+    if not tr:
+        return []
+    doc.heading("Look-up tables (Table 6)")
+    patterns = list(dict.fromkeys(r["pattern"] for r in tr))
+    spps = sorted({r["spp"] for r in tr})
+    for pattern in patterns:
+        table = []
+        for s in dict.fromkeys(r["sampler"] for r in tr):
+            cells = [s]
+            for n in spps:
+                r = next((r for r in tr if r["pattern"] == pattern and r["sampler"] == s
+                          and r["spp"] == n), None)
+                if r is None:
+                    cells.append("-")
+                elif r["time_generated_s"] is None:
+                    cells.append(f"table only: {r['time_table_s']:.3f} s "
+                                 f"({r['table_bytes'] / 1024:.0f} KiB)")
+                else:
+                    cells.append(f"{r['time_generated_s']:.3f} / {r['time_table_s']:.3f} s "
+                                 f"(x{r['table_over_generated']:.2f}, "
+                                 f"{r['table_bytes'] / 1024:.0f} KiB)")
+            table.append(cells)
+        doc.table(["sampler"] + [f"{n} spp: generated / table" for n in spps], table,
+                  f"{pattern}, {tr[0]['width']}x{tr[0]['height']}: median render time "
+                  "generating the base points in the kernel against reading them from a "
+                  "table (ratio, table size), renders alternated in one run.")
+    ratios = [r["table_over_generated"] for r in tr if r["table_over_generated"]]
+    same = all(r["images_identical"] for r in tr if r["images_identical"] is not None)
+    if not ratios:
+        return []
+    med = float(np.median(ratios))
+    verdict = ("tables pay off in this JIT renderer" if med < 0.95 else
+               "tables cost time here" if med > 1.05 else
+               "a table neither pays off nor costs: generation is a few integer operations "
+               "fused into the kernel, about what a gather costs")
+    return [f"**Look-up tables (section 5.2):** reading the base points from a table takes "
+            f"{min(ratios):.2f}x to {max(ratios):.2f}x the time of generating them in the "
+            f"kernel (median {med:.2f}x over configurations): {verdict}. The images are "
+            f"{'bit-identical' if same else 'NOT identical'}. The paper's 1997 table sped "
+            f"GFSR up {_paper_table_speedup()}; ours has no table-free kernel form to compare "
+            "(each GFSR word depends on the words before it)."]
+
+
+def _paper_table_speedup() -> str:
+    """The paper's Table 6 against its Tables 1-2 for GFSR, as words."""
+    parts = []
+    for pattern, with_table in paper.TABLE6_GFSR.items():
+        generated = paper.TIME[pattern]["GFSR"]
+        lo, hi = min(g / t for g, t in zip(generated, with_table)), \
+            max(g / t for g, t in zip(generated, with_table))
+        parts.append(f"{lo:.1f}-{hi:.1f}x on the {pattern.replace('_', ' ')}")
+    return "(" + ", ".join(parts) + ")"
+
+
+PART = Part("tables", jobs, report, scenes=_scenes,
+            selection=lambda config: (tuple(p for p in config.patterns if p in _scenes()),
+                                      config.table_samplers),
+            renders=lambda config: [(config.size, n, config.table_samplers, "")
+                                    for n in config.table_spp],
+            options=("--repeats",))
