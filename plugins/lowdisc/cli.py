@@ -211,36 +211,33 @@ def cmd_study(args) -> int:
 
 def _study_config(args):
     """The StudyConfig the study options ask for (see the module docstring), checked."""
-    from . import patterns
     from .study import parts as study_parts
     from .study.specs import BY_LABEL, MAX_REPEATS, MAX_SIZE, MAX_LANES, StudyConfig
     config = StudyConfig.full() if args.full else StudyConfig.quick()
     if args.parts is not None:
         config.parts = _names(args.parts, "--parts", study_parts.names(), "part")
+    # Each part sets its own fields of the config from --samplers, --scenes, --spp, --size
+    # (Part.configure), every part whether it runs or not, as the parts may share fields.
+    given = {}
     if args.samplers is not None:
-        labels = _names(args.samplers, "--samplers", tuple(BY_LABEL), "sampler")
-        config.samplers = config.curve_samplers = config.light_samplers = labels
-        config.fig12_samplers = _runnable(labels, "fig12")
-        config.adaptive_samplers = _runnable(labels, "adaptive")
-        config.table_samplers = _runnable(labels, "tables")
+        given["--samplers"] = _names(args.samplers, "--samplers", tuple(BY_LABEL), "sampler")
     if args.scenes is not None:
         every = (s for part in study_parts.registry() for s in _part_scenes(part))
-        scenes = _names(args.scenes, "--scenes", tuple(dict.fromkeys(every)), "scene")
-        config.patterns = tuple(s for s in scenes if s in patterns.names())
-        config.light_scenes = tuple(s for s in scenes if s in _part_scenes("lights"))
-        config.adaptive_scenes = tuple(s for s in scenes if s in _part_scenes("adaptive"))
+        given["--scenes"] = _names(args.scenes, "--scenes", tuple(dict.fromkeys(every)), "scene")
     if args.spp is not None:
-        spp = _counts(args.spp, "--spp", MAX_LANES, "2^30, the samples of one render pass")
-        config.spp = config.curve_spp = config.light_spp = config.table_spp = spp
-        config.adaptive_uniform_spp, config.adaptive_max_spp = spp, max(spp)
+        given["--spp"] = _counts(args.spp, "--spp", MAX_LANES,
+                                 "2^30, the samples of one render pass")
     if args.seeds is not None:
         top = _max_seeds()
         config.seeds = tuple(range(_bounded(
             args.seeds, "--seeds", 1, top,
             f"seeds 0..{top - 1} stay clear of the references' seed {top}")))
     if args.size is not None:
-        config.size = config.light_size = config.adaptive_size = _bounded(
-            args.size, "--size", 1, MAX_SIZE, "4x the paper's 512")
+        given["--size"] = _bounded(args.size, "--size", 1, MAX_SIZE, "4x the paper's 512")
+    for option, value in given.items():
+        for part in study_parts.registry().values():
+            if part.configure is not None:
+                part.configure(config, option, value)
     if args.repeats is not None:
         config.repeats = _bounded(args.repeats, "--repeats", 1, MAX_REPEATS,
                                   "timed renders per configuration; the paper's size has 5")
@@ -252,11 +249,6 @@ def _study_config(args):
                              f"--parts {','.join(config.parts)}")
     _check_renders(config)
     return config
-
-
-def _runnable(labels, part: str) -> tuple[str, ...]:
-    from .study.specs import spec
-    return tuple(label for label in labels if spec(label).runs_in(part))
 
 
 def _part_scenes(part: str) -> tuple[str, ...]:
@@ -275,6 +267,7 @@ def _selection(config, part: str) -> tuple[tuple, tuple]:
 def _keep_runnable_parts(config, args) -> None:
     """A part left without a scene or sampler is an error if --parts names it, else it is
     left out with a note."""
+    from .study.parts import runnable
     from .study.specs import BY_LABEL
     reasons = {}
     for part in config.parts:
@@ -284,7 +277,7 @@ def _keep_runnable_parts(config, args) -> None:
                              f"renders ({', '.join(_part_scenes(part))})")
         elif not samplers:
             reasons[part] = (f"--samplers {args.samplers} names no sampler the {part} part "
-                             f"runs ({', '.join(_runnable(BY_LABEL, part))})")
+                             f"runs ({', '.join(runnable(BY_LABEL, part))})")
     if args.parts is not None and reasons:
         raise UsageError(next(iter(reasons.values())))
     kept = tuple(p for p in config.parts if p not in reasons)

@@ -328,6 +328,17 @@ def report(doc, config, rows, out_dir):
     return findings
 
 
+def _configure(config, option: str, value) -> None:
+    if option == "--samplers":
+        config.light_samplers = value
+    elif option == "--scenes":
+        config.light_scenes = tuple(s for s in value if s in LIGHT_SCENES)
+    elif option == "--spp":
+        config.light_spp = value
+    elif option == "--size":
+        config.light_size = value
+
+
 PART = Part("lights", jobs, report, scenes=lambda: tuple(LIGHT_SCENES),
             selection=lambda config: (config.light_scenes, config.light_samplers),
-            renders=_renders, options=("--seeds", "--repeats"))
+            renders=_renders, options=("--seeds", "--repeats"), configure=_configure)

@@ -31,10 +31,14 @@ class Part:
     ``config`` gives it; ``renders(config)``: its render passes as (size, spp, sampler
     labels, what: "" or the reference it renders) for the command line's bounds checks;
     ``options``: the command-line options among ``--seeds`` and ``--repeats`` that it
-    uses (every part uses --size, --spp, --scenes, --samplers). ``check(config)``: raises
-    ValueError, in one line, for a configuration the part cannot run (beyond the bounds
-    on its render passes); ``samplers_used(config)``: the samplers it renders, where more
-    than its selection's (default: the selection's).
+    uses (every part uses --size, --spp, --scenes, --samplers).
+    ``configure(config, option, value)``: sets the part's fields of ``config`` for the
+    command line's ``--samplers``, ``--scenes`` (each a tuple of every name given; a part
+    keeps those it can use), ``--spp`` (a tuple) or ``--size`` (an int); fields two parts
+    share (the patterns, the size) get the same value from both. ``check(config)``:
+    raises ValueError, in one line, for a configuration the part cannot run (beyond the
+    bounds on its render passes); ``samplers_used(config)``: the samplers it renders,
+    where more than its selection's (default: the selection's).
     """
     name: str
     jobs: Callable
@@ -43,6 +47,7 @@ class Part:
     selection: Callable
     renders: Callable
     options: tuple = ()
+    configure: Callable | None = None
     check: Callable | None = None
     samplers_used: Callable | None = None
 
@@ -67,6 +72,12 @@ def registry() -> dict[str, Part]:
 
 def names() -> tuple[str, ...]:
     return tuple(registry())
+
+
+def runnable(labels, part: str) -> tuple[str, ...]:
+    """The sampler ``labels`` that part ``part`` can use (``SamplerSpec.runs_in``)."""
+    from .specs import spec
+    return tuple(label for label in labels if spec(label).runs_in(part))
 
 
 def bind(fn, *args, **kwargs):

@@ -421,7 +421,18 @@ def report(doc, config, rows, out_dir) -> list[str]:
     return findings
 
 
+def _configure(config, option: str, value) -> None:
+    if option == "--samplers":
+        config.samplers = value
+    elif option == "--scenes":
+        config.patterns = tuple(s for s in value if s in patterns.names())
+    elif option == "--spp":
+        config.spp = value
+    elif option == "--size":
+        config.size = value
+
+
 PART = Part("patterns", jobs, report, scenes=patterns.names,
             selection=lambda config: (config.patterns, config.samplers),
             renders=lambda config: pattern_renders(config, config.spp, config.samplers),
-            options=("--seeds", "--repeats"), check=_check)
+            options=("--seeds", "--repeats"), configure=_configure, check=_check)

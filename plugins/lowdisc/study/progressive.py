@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import atomic, images
-from .parts import Part, bind
+from .parts import Part, bind, runnable
 from .reporting import group, label_axes, pyplot, save_plot
 from .runner import Job
 from .specs import SamplerSpec, spec
@@ -329,8 +329,20 @@ def report(doc, config, rows, out_dir):
     return findings
 
 
+def _configure(config, option: str, value) -> None:
+    if option == "--samplers":
+        config.fig12_samplers = runnable(value, "fig12")
+        config.adaptive_samplers = runnable(value, "adaptive")
+    elif option == "--scenes":
+        config.adaptive_scenes = tuple(s for s in value if s in _scenes())
+    elif option == "--spp":
+        config.adaptive_uniform_spp, config.adaptive_max_spp = value, max(value)
+    elif option == "--size":
+        config.adaptive_size = value
+
+
 PART = Part("adaptive", jobs, report, scenes=_scenes,
             selection=lambda config: (config.adaptive_scenes, config.adaptive_samplers),
-            renders=_renders, options=("--seeds",), check=_check,
+            renders=_renders, options=("--seeds",), configure=_configure, check=_check,
             # Fig. 12 reads its own samplers (those of --samplers that extend)
             samplers_used=lambda config: config.adaptive_samplers + config.fig12_samplers)

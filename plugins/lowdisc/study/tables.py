@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import paper
-from .parts import Part, bind
+from .parts import Part, bind, runnable
 from .runner import Job
 from .specs import SamplerSpec, spec
 
@@ -133,9 +133,19 @@ def _paper_table_speedup() -> str:
     return "(" + ", ".join(parts) + ")"
 
 
+def _configure(config, option: str, value) -> None:
+    # its scenes are the patterns part's (config.patterns), those with a scene file
+    if option == "--samplers":
+        config.table_samplers = runnable(value, "tables")
+    elif option == "--spp":
+        config.table_spp = value
+    elif option == "--size":
+        config.size = value
+
+
 PART = Part("tables", jobs, report, scenes=_scenes,
             selection=lambda config: (tuple(p for p in config.patterns if p in _scenes()),
                                       config.table_samplers),
             renders=lambda config: [(config.size, n, config.table_samplers, "")
                                     for n in config.table_spp],
-            options=("--repeats",))
+            options=("--repeats",), configure=_configure)
