@@ -64,3 +64,20 @@ def test_command_line_accepts_a_runtime_pattern(ramp):
         ["study", "--parts", "patterns", "--scenes", "test_ramp", "--samplers", "sobol",
          "--spp", "4", "--size", "8"])
     assert cli._study_config(args).patterns == ("test_ramp",)
+
+
+@pytest.mark.parametrize("name", patterns.names())
+def test_each_pattern_scene_uses_its_texture(name):
+    from lowdisc.mitsuba.scenes import scene_path
+    pattern = patterns.get(name)
+    assert f'type="{pattern.texture}"' in scene_path(pattern.scene).read_text()
+
+
+@pytest.mark.parametrize("name", patterns.names())
+def test_generic_texture_renders_the_paper_patterns_bit_for_bit(name):
+    mi = pytest.importorskip("mitsuba")
+    use_variant(jit_variant("mono"))
+    from lowdisc.mitsuba.scenes import load_scene
+    own = load_scene(name, sampler="sobol", spp=4, width=16, height=12)
+    generic = load_scene("pattern", pattern=name, sampler="sobol", spp=4, width=16, height=12)
+    assert np.array_equal(np.array(mi.render(own, seed=3)), np.array(mi.render(generic, seed=3)))
