@@ -59,3 +59,9 @@ def test_a_registered_part_runs_reports_and_is_offered(toy_part, tmp_path):
     args = cli.build_parser().parse_args(["study", "--parts", "toy", "--seeds", "2"])
     assert cli._study_config(args).parts == ("toy",)
     assert "toy" in cli._option_parts()["--seeds"]
+
+
+def test_every_part_reports_nothing_without_rows(tmp_path):
+    config = StudyConfig.quick()
+    write_report(config, [], tmp_path)
+    assert "Findings" not in (tmp_path / "report.md").read_text()

@@ -29,12 +29,14 @@ def _error_at_time(curve: np.ndarray, budget: float) -> float:
     return float(np.exp(np.interp(np.log(budget), np.log(c[:, 1]), np.log(best))))
 
 
-def report(doc, config, rows, out_dir):
+def report(doc, config, rows, out_dir) -> list[str]:
+    """The error-against-time plot, the fitted slopes and the equal-time tables (no
+    findings of its own)."""
     summary = pattern_summary(rows)
     labels = [s for s in config.curve_samplers]
     patterns = sorted({k[0] for k in summary})
     if not patterns:
-        return
+        return []
     plt = pyplot()
     doc.heading("Accuracy against time")
     fig, axes = plt.subplots(1, len(patterns), figsize=(6.5 * len(patterns), 5), squeeze=False)
