@@ -276,7 +276,6 @@ class Pattern:
     reference: Callable
     texture: str = GENERIC_TEXTURE
     scene: str = GENERIC_SCENE
-    description: str = ""
 
     @property
     def scene_params(self) -> dict:
@@ -340,6 +339,6 @@ def _grid_reference(width, height):
 # The paper's two, with their own textures (they take parameters: k; spacing, line_width)
 # and scene files; in the study at their defaults.
 register(Pattern("zoneplate", _zoneplate_image, _zoneplate_reference, texture="zoneplate",
-                 scene="zoneplate", description="circular zone plate, k = pi / width"))
+                 scene="zoneplate"))
 register(Pattern("diagonal_grid", _grid_image, _grid_reference, texture="diagonal_grid",
-                 scene="diagonal_grid", description="diagonal grid, spacing 16, lines 0.5 px"))
+                 scene="diagonal_grid"))
