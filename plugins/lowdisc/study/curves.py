@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import patterns
 from .parts import Part
-from .patterns import pattern_renders, pattern_summary, render_jobs
+from .patterns import pattern_configure, pattern_renders, pattern_summary, render_jobs
 from .reporting import fmt, label_axes, pyplot, save_plot
 
 
@@ -84,18 +84,8 @@ def report(doc, config, rows, out_dir) -> list[str]:
     return []
 
 
-def _configure(config, option: str, value) -> None:
-    if option == "--samplers":
-        config.curve_samplers = value
-    elif option == "--scenes":          # the patterns part's scenes and size: the same
-        config.patterns = tuple(s for s in value if s in patterns.names())
-    elif option == "--spp":
-        config.curve_spp = value
-    elif option == "--size":
-        config.size = value
-
-
 PART = Part("curves", render_jobs, report, scenes=patterns.names,
             selection=lambda config: (config.patterns, _samplers(config)),
             renders=lambda config: pattern_renders(config, config.curve_spp, _samplers(config)),
-            options=("--seeds", "--repeats"), configure=_configure)
+            options=("--seeds", "--repeats"),
+            configure=pattern_configure("curve_samplers", "curve_spp"))

@@ -421,18 +421,24 @@ def report(doc, config, rows, out_dir) -> list[str]:
     return findings
 
 
-def _configure(config, option: str, value) -> None:
-    if option == "--samplers":
-        config.samplers = value
-    elif option == "--scenes":
-        config.patterns = tuple(s for s in value if s in patterns.names())
-    elif option == "--spp":
-        config.spp = value
-    elif option == "--size":
-        config.size = value
+def pattern_configure(samplers: str, spp: str):
+    """A ``Part.configure`` for a part that renders the patterns: --scenes and --size set
+    the fields such parts share (``config.patterns``, ``config.size``), --samplers and
+    --spp the part's own fields named ``samplers`` and ``spp``."""
+    own = {"--samplers": samplers, "--spp": spp}
+
+    def configure(config, option: str, value) -> None:
+        if option == "--scenes":
+            config.patterns = tuple(s for s in value if s in patterns.names())
+        elif option == "--size":
+            config.size = value
+        else:
+            setattr(config, own[option], value)
+    return configure
 
 
 PART = Part("patterns", jobs, report, scenes=patterns.names,
             selection=lambda config: (config.patterns, config.samplers),
             renders=lambda config: pattern_renders(config, config.spp, config.samplers),
-            options=("--seeds", "--repeats"), configure=_configure, check=_check)
+            options=("--seeds", "--repeats"), configure=pattern_configure("samplers", "spp"),
+            check=_check)
