@@ -190,10 +190,11 @@ def _check_writable_dir(out: Path) -> None:
 
 # -- lowdisc study --------------------------------------------------------------------
 
-OPTION_PARTS = {    # options that only some parts use
-    "--seeds": ("patterns", "curves", "lights", "adaptive"),
-    "--repeats": ("patterns", "curves", "lights", "tables"),
-}
+def _option_parts() -> dict[str, tuple[str, ...]]:
+    """{option: the parts that use it} for the options only some parts use (``Part.options``)."""
+    from .study.parts import registry
+    return {option: tuple(name for name, part in registry().items() if option in part.options)
+            for option in ("--seeds", "--repeats")}
 
 
 def cmd_study(args) -> int:
@@ -210,40 +211,39 @@ def cmd_study(args) -> int:
 
 def _study_config(args):
     """The StudyConfig the study options ask for (see the module docstring), checked."""
-    from .study.specs import BY_LABEL, MAX_REPEATS, MAX_SIZE, MAX_LANES, PATTERNS, StudyConfig
+    from .study import parts as study_parts
+    from .study.specs import BY_LABEL, MAX_REPEATS, MAX_SIZE, MAX_LANES, StudyConfig
     config = StudyConfig.full() if args.full else StudyConfig.quick()
     if args.parts is not None:
-        config.parts = _names(args.parts, "--parts", StudyConfig.quick().parts, "part")
+        config.parts = _names(args.parts, "--parts", study_parts.names(), "part")
+    # Each part sets its own fields of the config from --samplers, --scenes, --spp, --size
+    # (Part.configure), every part whether it runs or not, as the parts may share fields.
+    given = {}
     if args.samplers is not None:
-        labels = _names(args.samplers, "--samplers", tuple(BY_LABEL), "sampler")
-        config.samplers = config.curve_samplers = config.light_samplers = labels
-        config.fig12_samplers = _runnable(labels, "fig12")
-        config.adaptive_samplers = _runnable(labels, "adaptive")
-        config.table_samplers = _runnable(labels, "tables")
+        given["--samplers"] = _names(args.samplers, "--samplers", tuple(BY_LABEL), "sampler")
     if args.scenes is not None:
-        scenes = _names(args.scenes, "--scenes",
-                        _part_scenes("patterns") + _part_scenes("lights"), "scene")
-        config.patterns = tuple(s for s in scenes if s in PATTERNS)
-        config.light_scenes = tuple(s for s in scenes if s in _part_scenes("lights"))
-        config.adaptive_scenes = tuple(s for s in scenes if s in _part_scenes("adaptive"))
+        every = (s for part in study_parts.registry() for s in _part_scenes(part))
+        given["--scenes"] = _names(args.scenes, "--scenes", tuple(dict.fromkeys(every)), "scene")
     if args.spp is not None:
-        spp = _counts(args.spp, "--spp", MAX_LANES, "2^30, the samples of one render pass")
-        config.spp = config.curve_spp = config.light_spp = config.table_spp = spp
-        config.adaptive_uniform_spp, config.adaptive_max_spp = spp, max(spp)
+        given["--spp"] = _counts(args.spp, "--spp", MAX_LANES,
+                                 "2^30, the samples of one render pass")
     if args.seeds is not None:
         top = _max_seeds()
         config.seeds = tuple(range(_bounded(
             args.seeds, "--seeds", 1, top,
             f"seeds 0..{top - 1} stay clear of the references' seed {top}")))
     if args.size is not None:
-        config.size = config.light_size = config.adaptive_size = _bounded(
-            args.size, "--size", 1, MAX_SIZE, "4x the paper's 512")
+        given["--size"] = _bounded(args.size, "--size", 1, MAX_SIZE, "4x the paper's 512")
+    for option, value in given.items():
+        for part in study_parts.registry().values():
+            if part.configure is not None:
+                part.configure(config, option, value)
     if args.repeats is not None:
         config.repeats = _bounded(args.repeats, "--repeats", 1, MAX_REPEATS,
                                   "timed renders per configuration; the paper's size has 5")
     _keep_runnable_parts(config, args)
     _check_all_used(config, args)
-    for option, parts in OPTION_PARTS.items():
+    for option, parts in _option_parts().items():
         if getattr(args, option[2:]) is not None and not set(parts) & set(config.parts):
             raise UsageError(f"{option} applies to the {', '.join(parts)} parts, not to "
                              f"--parts {','.join(config.parts)}")
@@ -251,33 +251,23 @@ def _study_config(args):
     return config
 
 
-def _runnable(labels, part: str) -> tuple[str, ...]:
-    from .study.specs import spec
-    return tuple(label for label in labels if spec(label).runs_in(part))
-
-
 def _part_scenes(part: str) -> tuple[str, ...]:
-    """The scenes part ``part`` can render: adaptive needs an exact reference."""
-    from .study.lights import LIGHT_SCENES
-    from .study.specs import PATTERNS
-    exact = tuple(s for s, (_, reference) in LIGHT_SCENES.items() if reference == "exact")
-    return {"lights": tuple(LIGHT_SCENES), "adaptive": PATTERNS + exact}.get(part, PATTERNS)
+    """The scenes part ``part`` can render (``Part.scenes``: adaptive needs an exact
+    reference, tables a pattern's own scene file)."""
+    from .study.parts import registry
+    return registry()[part].scenes()
 
 
 def _selection(config, part: str) -> tuple[tuple, tuple]:
-    """(scenes, samplers) that part ``part`` of ``config`` renders."""
-    if part == "lights":
-        return config.light_scenes, config.light_samplers
-    if part == "adaptive":
-        return config.adaptive_scenes, config.adaptive_samplers
-    samplers = {"patterns": config.samplers, "tables": config.table_samplers,
-                "curves": tuple(s for s in config.curve_samplers if s in config.samplers)}
-    return config.patterns, samplers[part]
+    """(scenes, samplers) that part ``part`` of ``config`` renders (``Part.selection``)."""
+    from .study.parts import registry
+    return registry()[part].selection(config)
 
 
 def _keep_runnable_parts(config, args) -> None:
     """A part left without a scene or sampler is an error if --parts names it, else it is
     left out with a note."""
+    from .study.parts import runnable
     from .study.specs import BY_LABEL
     reasons = {}
     for part in config.parts:
@@ -287,7 +277,7 @@ def _keep_runnable_parts(config, args) -> None:
                              f"renders ({', '.join(_part_scenes(part))})")
         elif not samplers:
             reasons[part] = (f"--samplers {args.samplers} names no sampler the {part} part "
-                             f"runs ({', '.join(_runnable(BY_LABEL, part))})")
+                             f"runs ({', '.join(runnable(BY_LABEL, part))})")
     if args.parts is not None and reasons:
         raise UsageError(next(iter(reasons.values())))
     kept = tuple(p for p in config.parts if p not in reasons)
@@ -300,11 +290,11 @@ def _keep_runnable_parts(config, args) -> None:
 
 def _check_all_used(config, args) -> None:
     """Every scene and sampler named is rendered by some part of the run."""
-    scenes, samplers = set(), set(config.fig12_samplers if "adaptive" in config.parts else ())
+    from .study.parts import registry
+    scenes, samplers = set(), set()
     for part in config.parts:
-        part_scenes, part_samplers = _selection(config, part)
-        scenes |= set(part_scenes)
-        samplers |= set(part_samplers)
+        scenes |= set(_selection(config, part)[0])
+        samplers |= set(registry()[part].used_samplers(config))
     for option, used in (("--scenes", scenes), ("--samplers", samplers)):
         text = getattr(args, option[2:])
         unused = [name for name in _entries(text, option) if name not in used] if text else []
@@ -322,32 +312,20 @@ def _max_seeds() -> int:
 
 
 def _renders(config) -> list[tuple]:
-    """(part, size, spp, sampler labels, what) of every render pass the study makes."""
-    from .study.lights import LIGHT_SCENES
-    from .study.patterns import PAPER_REFERENCE_SPP
-    parts, out = config.parts, []
-    if "patterns" in parts or "curves" in parts:
-        out.append(("patterns" if "patterns" in parts else "curves", config.size,
-                    PAPER_REFERENCE_SPP, ("stratified",), "its paper references"))
-    for part, spps in (("patterns", config.spp), ("curves", config.curve_spp),
-                       ("lights", config.light_spp), ("tables", config.table_spp)):
-        if part in parts:
-            size = config.light_size if part == "lights" else config.size
-            out += [(part, size, n, _selection(config, part)[1], "") for n in spps]
-    if "lights" in parts and any(LIGHT_SCENES[s][1] == "render" for s in config.light_scenes):
-        out.append(("lights", config.light_size, config.light_reference_spp, ("independent",),
-                    "its Cornell-box references"))
-    if "adaptive" in parts:
-        top = max(config.adaptive_uniform_spp + (config.adaptive_max_spp,))
-        out.append(("adaptive", config.adaptive_size, top, config.adaptive_samplers, ""))
-    return out
+    """(part, size, spp, sampler labels, what) of every render pass the study makes
+    (``Part.renders``)."""
+    from .study.parts import registry
+    return [(name, *render) for name, part in registry().items() if name in config.parts
+            for render in part.renders(config)]
 
 
 def _check_renders(config) -> None:
-    """Every render pass fits MAX_LANES and its samplers' limits; the point sets whose
-    exact discrepancy is computed are small enough; adaptive's counts fit its rounds."""
+    """Every render pass fits MAX_LANES and its samplers' limits, and each part's own
+    checks pass (``Part.check``: the patterns part's point sets whose exact discrepancy is
+    computed are small enough; adaptive's counts fit its rounds)."""
     import math
-    from .study.specs import MAX_DISCREPANCY_POINTS, MAX_LANES, spec
+    from .study.parts import registry
+    from .study.specs import MAX_LANES, spec
     for part, size, spp, labels, what in _renders(config):
         lanes = size * size * spp
         if lanes > MAX_LANES:
@@ -357,23 +335,12 @@ def _check_renders(config) -> None:
                 f"{' for ' + what if what else ''}, {lanes} samples in one pass, more than "
                 f"2^30 = {MAX_LANES} (Mitsuba allows 2^32, and samplers may round spp up); "
                 f"{fix} (at {spp} spp --size may be at most {math.isqrt(MAX_LANES // spp)})")
-    if "patterns" in config.parts:
-        for n in config.spp:
-            if n > MAX_DISCREPANCY_POINTS:
-                raise UsageError(
-                    f"--spp {n}: the patterns part computes the exact discrepancy of each "
-                    f"pixel's points, O(spp^2), so its spp must be at most "
-                    f"{MAX_DISCREPANCY_POINTS} (2^16)")
-    if "adaptive" in config.parts:
-        r = config.adaptive_replicates
-        for n in config.adaptive_uniform_spp + (config.adaptive_max_spp,):
-            per = n // r
-            if n % r or per < 2 or per & (per - 1):
-                raise UsageError(
-                    f"--spp {n}: the adaptive part renders {r} replicates whose sample "
-                    f"counts double from 2, so its spp must be {r} x a power of two, at least "
-                    f"{2 * r} ({2 * r}, {4 * r}, {8 * r}, ...); leave adaptive out of --parts "
-                    "for other counts")
+    for name, part in registry().items():
+        if name in config.parts and part.check is not None:
+            try:
+                part.check(config)
+            except ValueError as err:
+                raise UsageError(str(err)) from None
     for part, size, spp, labels, what in _renders(config):
         for label in labels:
             try:

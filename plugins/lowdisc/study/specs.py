@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .. import patterns as _patterns
 from .. import sequences
 
 # Bounds of one study run, checked before anything renders (``lowdisc study`` refuses
@@ -119,7 +120,9 @@ def spec(label: str) -> SamplerSpec:
     return BY_LABEL[label]
 
 
-PATTERNS = ("zoneplate", "diagonal_grid")
+# The study's default patterns: those registered when it is imported (the paper's two);
+# the command line's --scenes takes any registered since (lowdisc.patterns.names()).
+PATTERNS = _patterns.names()
 
 
 @dataclass
