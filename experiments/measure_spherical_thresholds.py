@@ -319,9 +319,8 @@ def main(argv=None):
 
 
 def plot(all_rows, path):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from lowdisc.images import pyplot
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(11, 8), constrained_layout=True)
     for col, shape in enumerate(("triangle", "rectangle")):
         for prec, marker in (("f32", "o"), ("f64", "x")):

@@ -155,9 +155,8 @@ def cmd_sequences(args) -> int:
 
 
 def _plot_sequences(path: Path, n: int, seed: int) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .images import pyplot
+    plt = pyplot()
     from . import sequences
     names = sequences.NAMES
     fig, axes = plt.subplots(2, (len(names) + 1) // 2, figsize=(3.2 * ((len(names) + 1) // 2), 6.6))

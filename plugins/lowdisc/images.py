@@ -130,10 +130,17 @@ def check_readable(path) -> None:
         raise ImageError(path, f"cannot be read ({err})") from None
 
 
-def _save_png(path, rgb_or_grey, **imshow):
+def pyplot():
+    """matplotlib.pyplot on the file-only Agg backend (lowdisc writes figures without a
+    display); the one place that sets matplotlib up."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    return plt
+
+
+def _save_png(path, rgb_or_grey, **imshow):
+    plt = pyplot()
     with atomic.replacing(path) as tmp:
         plt.imsave(tmp, rgb_or_grey, format="png", **imshow)
     return Path(path)

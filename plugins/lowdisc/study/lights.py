@@ -107,9 +107,8 @@ def figure_points(name: str, n: int, scramble: str = "none", seed: int = 0) -> n
 
 def figures_job(*, counts=(256, 1024), variant: str, out_dir: Path) -> list[dict]:
     """The paper's Figs. 7-11: one figure per sequence, same view, for each count."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..images import pyplot
+    plt = pyplot()
     from .. import sequences
     from ..sampling import invert_spherical_triangle
     from ..metrics import discrepancy

@@ -50,9 +50,8 @@ def _round_points(spec: SamplerSpec, rounds: int, size: int, pixel: int = 0):
 
 
 def fig12_job(labels, *, variant: str, out_dir: Path) -> list[dict]:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..images import pyplot
+    plt = pyplot()
     from .specs import spec
     rows = []
     fig, axes = plt.subplots(1, len(labels), figsize=(3.0 * len(labels), 3.3))
@@ -143,13 +142,13 @@ def adaptive_job(scene: str, spec: SamplerSpec, *, size: int, uniform_spp, targe
 
 
 def _count_map(path: Path, counts: np.ndarray, title: str):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..images import pyplot
+    plt = pyplot()
+    from matplotlib.colors import LogNorm
     path.parent.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(4.2, 3.6))
-    im = ax.imshow(counts, cmap="magma", norm=matplotlib.colors.LogNorm(vmin=max(1, counts.min()),
-                                                                       vmax=counts.max()))
+    im = ax.imshow(counts, cmap="magma", norm=LogNorm(vmin=max(1, counts.min()),
+                                                      vmax=counts.max()))
     fig.colorbar(im, ax=ax)
     ax.set_title(title, fontsize=8)
     ax.set_xticks([]), ax.set_yticks([])

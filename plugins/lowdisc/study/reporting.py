@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import images
+from ..images import pyplot  # noqa: F401  (the report sections draw with it)
 
 
 def fmt(x, digits=4):
@@ -35,14 +36,6 @@ def order(labels, config):
     """Sampler labels in the order of ``config.samplers`` (others last)."""
     rank = {s: i for i, s in enumerate(config.samplers)}
     return sorted(labels, key=lambda s: rank.get(s, 999))
-
-
-def pyplot():
-    """matplotlib.pyplot on the file-only Agg backend (reports run without a display)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def label_axes(ax, title: str, xlabel: str, ylabel: str, legend_size: int,
