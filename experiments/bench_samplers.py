@@ -40,7 +40,7 @@ def interleaved_timings(scenes, repeats):
     import functools
     import drjit as dr
     from lowdisc import timing
-    from lowdisc.study.rendering import render_scene
+    from lowdisc.study.scored_renders import render_scene
 
     def counting(run):
         # The timed render's value is replaced by the count of kernels it compiled
@@ -66,7 +66,7 @@ def cornell(sampler: dict, spp: int):
 
 
 def zoneplate(sampler: dict, spp: int):
-    from lowdisc.mitsuba.scenes import load_scene
+    from lowdisc.mitsuba_plugins.scenes import load_scene
     props = {k: v for k, v in sampler.items() if k != "type"}
     return load_scene("zoneplate", sampler=sampler["type"], spp=spp, sampler_props=props,
                       width=512, height=512)

@@ -31,7 +31,7 @@ def main() -> None:
     args = parser.parse_args()
     import mitsuba as mi
     from lowdisc import timing, variants
-    from lowdisc.mitsuba import samplers
+    from lowdisc.mitsuba_plugins import samplers
     variant = variants.set_variant("scalar_rgb")
     rows = {}
     for name in ("independent",) + samplers.SAMPLER_TYPES:

@@ -3,7 +3,7 @@
   Diagonal grid: 1 within line_width/2 of the lines x + y = spacing m and x - y = spacing m,
   else 0; defaults spacing = 16 px, line_width = 0.5 px (Doi, Yamaguchi and Chiba 1997,
   section 4). Rendered so that each pixel is the pattern's average over its square: the
-  `diagonal_grid` texture (lowdisc.mitsuba.textures) is the radiance of an area emitter on
+  `diagonal_grid` texture (lowdisc.mitsuba_plugins.textures) is the radiance of an area emitter on
   a rectangle that an orthographic film sees edge to edge, emission only, box filter (each
   sample counts only in its own pixel). Exact reference: lowdisc.references.diagonal_grid.
 

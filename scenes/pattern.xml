@@ -2,13 +2,13 @@
 <!--
   Any registered pattern (lowdisc.patterns.register) by name, rendered so that each pixel
   is the pattern's average over its square: the generic `lowdisc_pattern` texture
-  (lowdisc.mitsuba.textures) looks the pattern up by $pattern and is the radiance of an
+  (lowdisc.mitsuba_plugins.textures) looks the pattern up by $pattern and is the radiance of an
   area emitter on a rectangle that an orthographic film sees edge to edge, emission only,
   box filter. The same geometry as zoneplate.xml (whose comment explains it); a new pattern
   needs no scene file of its own.
 
   Load after mi.set_variant(...), lowdisc.register() and the pattern's registration, e.g.
-  lowdisc.mitsuba.scenes.load_scene("pattern", pattern="ramp", sampler="sobol", spp=16,
+  lowdisc.mitsuba_plugins.scenes.load_scene("pattern", pattern="ramp", sampler="sobol", spp=16,
   width=64, height=64)
 -->
 <scene version="3.0.0">

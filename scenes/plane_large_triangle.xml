@@ -3,7 +3,7 @@
   A diffuse plane (albedo 0.5, z = 0) under a large triangle light 0.25 above it (solid angles up to several sr, steep irradiance gradients near the light's edges).
   Nothing else is in the scene, so every pixel has an exact value: albedo / pi * radiance
   times Lambert's closed-form irradiance, averaged over the pixel's footprint
-  (lowdisc.references.plane_light; lowdisc.mitsuba.scenes.plane_light_reference reads the
+  (lowdisc.references.plane_light; lowdisc.mitsuba_plugins.scenes.plane_light_reference reads the
   geometry back from the loaded scene). An orthographic camera below the light looks
   straight down at [-1, 1]^2; direct illumination only (lowdisc_direct), grey, so the
   mono variants render it. $light_sampling: "solid_angle" (Arvo 1995) or "area".

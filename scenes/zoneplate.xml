@@ -2,7 +2,7 @@
 <!--
   Circular zone plate f = (1 + cos(k r^2)) / 2, k = pi / width (Doi, Yamaguchi and Chiba
   1997, section 4), rendered so that each pixel is the pattern's average over its square:
-  the `zoneplate` texture (lowdisc.mitsuba.textures) is the radiance of an area emitter on
+  the `zoneplate` texture (lowdisc.mitsuba_plugins.textures) is the radiance of an area emitter on
   a rectangle that an orthographic film sees edge to edge, emission only, box filter (each
   sample counts only in its own pixel). Exact reference: lowdisc.references.zoneplate.
 

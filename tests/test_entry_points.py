@@ -33,7 +33,7 @@ def test_mitsuba_entry_point_module_registers_on_import_and_reload():
     module = importlib.import_module(target)
     assert mi.load_dict({"type": "sobol"}).sample_count() == 4
     use_variant("llvm_ad_rgb")
-    from lowdisc.mitsuba import samplers
+    from lowdisc.mitsuba_plugins import samplers
     samplers._REGISTERED.pop(mi.variant(), None)   # as if this variant had not been seen
     importlib.reload(module)
     assert mi.variant() in samplers._REGISTERED

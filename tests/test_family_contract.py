@@ -303,7 +303,7 @@ def test_the_lists_derive_from_the_registry(with_toy):
     """The study's and the plugins' lists are the registry's: the study recommends every
     sampler family registered when it was imported, and a family registered since has
     its default scramble there and is a plugin type."""
-    from lowdisc.mitsuba import samplers
+    from lowdisc.mitsuba_plugins import samplers
     builtin = tuple(n for n in sequences.SAMPLER_NAMES if n != "toy")
     assert tuple(s.type for s in specs.RECOMMENDED) == builtin
     assert specs.SamplerSpec("toy", "toy").scramble == toy_family.DEFAULT_SCRAMBLE

@@ -10,7 +10,7 @@ mi = pytest.importorskip("mitsuba")
 
 def load(scene, colour, **params):
     use_variant(jit_variant(colour))
-    from lowdisc.mitsuba.scenes import load_scene
+    from lowdisc.mitsuba_plugins.scenes import load_scene
     return load_scene(scene, **params)
 
 
@@ -22,7 +22,7 @@ def test_plane_renders_converge_to_lamberts_formula(scene, strategy):
     of freedom) stays below 7 (a false alarm over 256 pixels is below 0.2%); the image
     mean error is within 4 standard errors; no NaN. The floor of 1e-6 relative covers the
     float32 rounding of the tiny light's nearly constant image."""
-    from lowdisc.mitsuba.scenes import plane_light_reference
+    from lowdisc.mitsuba_plugins.scenes import plane_light_reference
     sc = load(scene, "mono", sampler="independent", spp=64, width=16, height=16,
               light_sampling=strategy)
     ref = plane_light_reference(sc)
@@ -36,7 +36,7 @@ def test_plane_renders_converge_to_lamberts_formula(scene, strategy):
 
 
 def test_solid_angle_sampling_beats_area_sampling_under_a_large_light():
-    from lowdisc.mitsuba.scenes import plane_light_reference
+    from lowdisc.mitsuba_plugins.scenes import plane_light_reference
     err = {}
     for strategy in ("area", "solid_angle"):
         sc = load("plane_large_triangle", "mono", sampler="independent", spp=64, width=24,
@@ -75,7 +75,7 @@ def test_mixed_triangle_and_rectangle_lights_match_mitsubas_direct():
     # take its own primitive's
     use_variant(jit_variant("rgb"))
     import lowdisc
-    from lowdisc.mitsuba.scenes import scene_path
+    from lowdisc.mitsuba_plugins.scenes import scene_path
     lowdisc.register()
     obj = scene_path("cornell_triangle").parent / "meshes" / "cornell_triangle_light.obj"
 
@@ -90,7 +90,7 @@ def test_mixed_triangle_and_rectangle_lights_match_mitsubas_direct():
             "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [4, 6, 9]}}}
         return mi.load_dict(d)
 
-    from lowdisc.mitsuba.integrators import extract_light_primitives
+    from lowdisc.mitsuba_plugins.integrators import extract_light_primitives
     kinds = set(extract_light_primitives(make("area"))["kind"].tolist())
     assert kinds == {0, 1}
     assert_same_mean_as_direct(make)
@@ -143,7 +143,7 @@ def test_seed_change_reuses_the_kernel_in_light_scenes():
     import drjit as dr
     for strategy, props in (("solid_angle", {}), ("solid_angle", {"scramble": "none"}),
                             ("area", {})):
-        from lowdisc.mitsuba.scenes import load_scene
+        from lowdisc.mitsuba_plugins.scenes import load_scene
         load("plane_large_triangle", "mono")
         sc = load_scene("plane_large_triangle", sampler="sobol", spp=4, width=8, height=8,
                         light_sampling=strategy, sampler_props=props)

@@ -172,7 +172,7 @@ def three_light_scene():
     "toy-light"), seen from straight above; one sample per technique, 16 spp."""
     use_variant(jit_variant("mono"))
     import lowdisc
-    from lowdisc.mitsuba.scenes import scene_path
+    from lowdisc.mitsuba_plugins.scenes import scene_path
     lowdisc.register()
     obj = str(scene_path("plane_large_triangle").parent / "meshes" / "large_triangle_light.obj")
     T = mi.ScalarTransform4f()
@@ -197,7 +197,7 @@ def three_light_scene():
 
 
 def kinds_of(scene):
-    from lowdisc.mitsuba.integrators import extract_light_primitives
+    from lowdisc.mitsuba_plugins.integrators import extract_light_primitives
     return set(extract_light_primitives(scene)["kind"].tolist())
 
 

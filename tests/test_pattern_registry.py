@@ -43,7 +43,7 @@ def test_runtime_pattern_renders_through_the_study(ramp, tmp_path):
     pytest.importorskip("mitsuba")
     variant = jit_variant("mono")
     use_variant(variant)
-    from lowdisc.study import patterns as study_patterns
+    from lowdisc.study import part_patterns as study_patterns
     from lowdisc.study.specs import spec
     size = 8
     rows = study_patterns.render_job("test_ramp", spec("stratified"), 16, seeds=(0,),
@@ -68,7 +68,7 @@ def test_command_line_accepts_a_runtime_pattern(ramp):
 
 @pytest.mark.parametrize("name", patterns.names())
 def test_each_pattern_scene_uses_its_texture(name):
-    from lowdisc.mitsuba.scenes import scene_path
+    from lowdisc.mitsuba_plugins.scenes import scene_path
     pattern = patterns.get(name)
     assert f'type="{pattern.texture}"' in scene_path(pattern.scene).read_text()
 
@@ -77,7 +77,7 @@ def test_each_pattern_scene_uses_its_texture(name):
 def test_generic_texture_renders_the_paper_patterns_bit_for_bit(name):
     mi = pytest.importorskip("mitsuba")
     use_variant(jit_variant("mono"))
-    from lowdisc.mitsuba.scenes import load_scene
+    from lowdisc.mitsuba_plugins.scenes import load_scene
     own = load_scene(name, sampler="sobol", spp=4, width=16, height=12)
     generic = load_scene("pattern", pattern=name, sampler="sobol", spp=4, width=16, height=12)
     assert np.array_equal(np.array(mi.render(own, seed=3)), np.array(mi.render(generic, seed=3)))

@@ -1,5 +1,5 @@
 """The pattern scenes (scenes/zoneplate.xml, scenes/diagonal_grid.xml) and textures
-(lowdisc.mitsuba.textures) in Mitsuba's llvm_ad_mono variant: renders converge to the exact
+(lowdisc.mitsuba_plugins.textures) in Mitsuba's llvm_ad_mono variant: renders converge to the exact
 references, in the right orientation and without a half-pixel offset; the float32 kernel
 form of the patterns matches float64; the textures map uv to film points and check their
 parameters.

@@ -20,7 +20,7 @@ from conftest import exception_messages, jit_types, use_variant
 mi = pytest.importorskip("mitsuba")
 
 from lowdisc import patterns, references  # noqa: E402
-from lowdisc.mitsuba import samplers  # noqa: E402
+from lowdisc.mitsuba_plugins import samplers  # noqa: E402
 from lowdisc.sequences import gfsr  # noqa: E402
 
 
@@ -144,7 +144,7 @@ def wavefront_sample(sampler, spp=256):
 
 
 def test_table_bound_holds_for_a_cached_table():
-    from lowdisc.mitsuba import samplers
+    from lowdisc.mitsuba_plugins import samplers
     samplers.release_tables()
     config = {"type": "sobol", "sample_count": 256, "table": True}
     big = mi.load_dict(config)
@@ -225,7 +225,7 @@ def test_huge_technique_sample_counts_are_refused_up_front():
     # 2^40 loaded and then traced its loop until 17 GB were used
     for name in ("emitter_samples", "bsdf_samples"):
         message = load_error({"type": "lowdisc_direct", name: 2 ** 40})
-        from lowdisc.mitsuba.integrators import MAX_TECHNIQUE_SAMPLES
+        from lowdisc.mitsuba_plugins.integrators import MAX_TECHNIQUE_SAMPLES
         assert_names(message, f"lowdisc_direct: {name} must be an integer in "
                               f"0..{MAX_TECHNIQUE_SAMPLES}", "sample_count")
         load_error({"type": "lowdisc_direct", name: MAX_TECHNIQUE_SAMPLES + 1})

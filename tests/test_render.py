@@ -16,7 +16,7 @@ def mono():
 
 
 def zoneplate(sampler="sobol", spp=16, size=32, **props):
-    from lowdisc.mitsuba.scenes import load_scene
+    from lowdisc.mitsuba_plugins.scenes import load_scene
     return load_scene("zoneplate", sampler=sampler, spp=spp, sampler_props=props,
                       width=size, height=size)
 

@@ -24,7 +24,7 @@ from lowdisc.sequences import hashing
 mi = pytest.importorskip("mitsuba")
 dr = pytest.importorskip("drjit")
 
-from lowdisc.mitsuba import samplers  # noqa: E402
+from lowdisc.mitsuba_plugins import samplers  # noqa: E402
 
 TYPES = samplers.SAMPLER_TYPES
 CONFIGS = [(k, s) for k in TYPES for s in sequences.family(k).SCRAMBLES]

@@ -15,7 +15,7 @@ from lowdisc.metrics import nets
 mi = pytest.importorskip("mitsuba")
 dr = pytest.importorskip("drjit")
 
-from lowdisc.mitsuba import samplers  # noqa: E402
+from lowdisc.mitsuba_plugins import samplers  # noqa: E402
 
 TYPES = samplers.SAMPLER_TYPES
 NET_TYPES = tuple(k for k in TYPES if sequences.record(k).net_at_powers_of_two)

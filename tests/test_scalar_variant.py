@@ -13,7 +13,7 @@ SIZE, SPP = 12, 16
 
 def render(variant, sampler, seed, **integrator):
     use_variant(variant)
-    from lowdisc.mitsuba.scenes import load_scene
+    from lowdisc.mitsuba_plugins.scenes import load_scene
     scene = load_scene("zoneplate", sampler=sampler, spp=SPP, width=SIZE, height=SIZE)
     if integrator:
         return mi.render(scene, integrator=mi.load_dict(integrator), seed=seed)

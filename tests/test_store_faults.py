@@ -197,17 +197,17 @@ def test_store_errors_name_the_file_in_one_line(tmp_path):
 
 
 def _fig12(**kw):
-    from lowdisc.study import progressive
+    from lowdisc.study import part_adaptive as progressive
     return progressive.fig12_job(("sobol", "gfsr"), **kw)
 
 
 def _sphere_figures(**kw):
-    from lowdisc.study import lights
+    from lowdisc.study import part_lights as lights
     return lights.figures_job(counts=(16,), **kw)
 
 
 def _adaptive(**kw):
-    from lowdisc.study import progressive
+    from lowdisc.study import part_adaptive as progressive
     from lowdisc.study.specs import spec
     return progressive.adaptive_job("zoneplate", spec("sobol"), size=8, uniform_spp=(8,),
                                     targets=(0.1,), max_spp=16, replicates=2, seeds=(0,),
@@ -246,7 +246,7 @@ def test_a_truncated_reference_is_recomputed(study, template, variant, capfd):
 
 def test_a_damaged_light_reference_is_recomputed(tmp_path, capfd):
     from lowdisc import variants
-    from lowdisc.study import lights
+    from lowdisc.study import part_lights as lights
     try:
         variants.set_variant(variants.in_colour(jit_variant("rgb"), "rgb"))
     except variants.VariantError as err:
@@ -355,7 +355,7 @@ def test_renders_in_another_variant_keep_their_own_images(tmp_path, variant):
     """A study rerun on another backend (llvm, then cuda) into the same folder must not
     overwrite the images the first run's rows point at."""
     from conftest import use_variant
-    from lowdisc.study import patterns
+    from lowdisc.study import part_patterns as patterns
     from lowdisc.study.specs import spec
     use_variant(variant)
     files = [patterns.render_job("zoneplate", spec("sobol"), 4, seeds=(0,), repeats=1,

@@ -1,7 +1,7 @@
 """lowdisc: low-discrepancy samplers for Mitsuba 3, and the study of what they cost.
 
 ``lowdisc.sequences`` holds the sequence math (numpy and Dr.Jit), ``lowdisc.metrics`` the
-discrepancy and image-error measures, ``lowdisc.mitsuba`` the Mitsuba plugins. After
+discrepancy and image-error measures, ``lowdisc.mitsuba_plugins`` the Mitsuba plugins. After
 ``mi.set_variant(...)``, call ``lowdisc.register()`` (again after any variant change) so
 that scenes can say ``<sampler type="sobol">``. Render inside ``lowdisc.render_guard()`` (or
 free finished scenes with ``gc.collect()``): see ``lowdisc.tracing`` for the Dr.Jit abort
@@ -15,5 +15,5 @@ from .tracing import free_garbage, render_guard  # noqa: E402  (see lowdisc.trac
 
 def register(variant: str | None = None) -> None:
     """Register every lowdisc plugin for the active Mitsuba variant (or set ``variant``)."""
-    from . import mitsuba as plugins
+    from . import mitsuba_plugins as plugins
     plugins.register(variant)

@@ -306,7 +306,7 @@ def _check_all_used(config, args) -> None:
 def _max_seeds() -> int:
     """Seeds 0..N-1 of the study's renders must differ from the fixed seeds of its
     reference renders (a reference rendered with a study seed would score itself)."""
-    from .study import lights, patterns
+    from .study import part_lights as lights, part_patterns as patterns
     return min(patterns.PAPER_REFERENCE_SEED, lights.REFERENCE_SEED)
 
 

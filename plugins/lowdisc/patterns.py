@@ -254,7 +254,7 @@ def diagonal_grid(x, y, spacing: float = 16.0, line_width: float = 0.5):
 # command line's --scenes, progressive rendering, the report, the tests) reads this
 # registry, so a new pattern is one ``register(Pattern(...))``: an image function and its
 # exact pixel averages. Without its own texture and scene file it renders through the
-# generic ``lowdisc_pattern`` texture (lowdisc.mitsuba.textures), which looks the pattern
+# generic ``lowdisc_pattern`` texture (lowdisc.mitsuba_plugins.textures), which looks the pattern
 # up here by name, in ``scenes/pattern.xml``.
 
 GENERIC_TEXTURE = "lowdisc_pattern"
@@ -284,7 +284,7 @@ class Pattern:
 
     def load(self, sampler: str, spp: int, size: int, sampler_props: dict | None = None):
         """This pattern's scene at ``size`` x ``size`` pixels (``mitsuba.scenes.load_scene``)."""
-        from .mitsuba.scenes import load_scene
+        from .mitsuba_plugins.scenes import load_scene
         return load_scene(self.scene, sampler=sampler, spp=spp, sampler_props=sampler_props,
                           width=size, height=size, **self.scene_params)
 

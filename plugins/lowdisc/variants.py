@@ -101,7 +101,7 @@ def set_variant(requested: str | None = None, colour: str = "rgb") -> str:
     name = choose_variant(requested, colour)
     if mi.variant() != name:
         mi.set_variant(name)
-    from . import mitsuba as plugins
+    from . import mitsuba_plugins as plugins
     plugins.register()
     return name
 

@@ -5,7 +5,7 @@ change to ``lowdisc_direct`` leaves its results bit-identical.
     python light_render_digest.py check before.npz   # after: max |diff| per render
 
 The renders are the study's four light scenes (scenes/plane_*.xml, cornell_*.xml, loaded
-as ``lowdisc.study.lights`` loads them: the Cornell boxes with the light hidden) under
+as ``lowdisc.study.part_lights`` loads them: the Cornell boxes with the light hidden) under
 both light-sampling strategies and two samplers, plus a Cornell box lit by a rectangle and
 a triangle at once (the only scene where a lane selects between two shapes' maps), and
 runs with several light and BSDF samples per camera sample. Exit status 1 if any image
@@ -29,7 +29,7 @@ def mixed_cornell(strategy, **integrator):
     """mi.cornell_box() with its rectangle light and a triangle-mesh light (as in
     tests/test_integrator.py), filtered by a box."""
     import mitsuba as mi
-    from lowdisc.mitsuba.scenes import scene_path
+    from lowdisc.mitsuba_plugins.scenes import scene_path
     obj = scene_path("cornell_triangle").parent / "meshes" / "cornell_triangle_light.obj"
     d = mi.cornell_box()
     d["integrator"] = {"type": "lowdisc_direct", "light_sampling": strategy, **integrator}
@@ -49,7 +49,7 @@ def renders():
     """(name, image) for every configuration, one variant at a time."""
     import mitsuba as mi
     import lowdisc
-    from lowdisc.mitsuba.scenes import load_scene
+    from lowdisc.mitsuba_plugins.scenes import load_scene
     for colour in ("mono", "rgb"):
         variants.set_variant(f"llvm_ad_{colour}")
         lowdisc.register()

@@ -23,7 +23,7 @@ from lowdisc import variants
 mode = sys.argv[1]
 variants.set_variant("llvm_ad_rgb")
 
-from lowdisc.mitsuba import samplers  # noqa: E402
+from lowdisc.mitsuba_plugins import samplers  # noqa: E402
 
 Sobol = samplers._REGISTERED[mi.variant()]["sobol"]
 

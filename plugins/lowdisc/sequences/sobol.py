@@ -223,7 +223,7 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     samples repeat blocks).
 
     ``base`` (optional) replaces the computation of the unscrambled point words by a
-    function of the index, e.g. a look-up table of ``base_words`` (``lowdisc.mitsuba``'s
+    function of the index, e.g. a look-up table of ``base_words`` (``lowdisc.mitsuba_plugins``'s
     ``table`` option); the result is identical.
     """
     bits = index_bits(hashing.check_capacity(check_count(n), capacity))

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 # The parts in report and run order, by the module that defines each one's PART.
-_MODULES = ("patterns", "curves", "lights", "progressive", "tables")
+_MODULES = ("part_patterns", "part_curves", "part_lights", "part_adaptive", "part_lookup_tables")
 
 
 @dataclass(frozen=True)

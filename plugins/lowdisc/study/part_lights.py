@@ -41,7 +41,7 @@ FIGURE_TRIANGLE = np.array([[0.2, -0.3, 1.0], [1.0, 0.1, 0.9], [0.1, 0.8, 1.1]])
 
 
 def load_light_scene(scene: str, spec: SamplerSpec, spp: int, size: int, strategy: str):
-    from ..mitsuba.scenes import load_scene
+    from ..mitsuba_plugins.scenes import load_scene
     extra = {"hide_emitters": "true"} if scene.startswith("cornell") else {}
     return load_scene(scene, sampler=spec.type, spp=spp, sampler_props=spec.props_dict,
                       width=size, height=size, light_sampling=strategy, **extra)
@@ -50,7 +50,7 @@ def load_light_scene(scene: str, spec: SamplerSpec, spp: int, size: int, strateg
 @functools.lru_cache(maxsize=8)
 def _exact_reference(scene: str, size: int) -> np.ndarray:
     """Lambert's formula per pixel, computed once per (scene, size) and process."""
-    from ..mitsuba.scenes import plane_light_reference
+    from ..mitsuba_plugins.scenes import plane_light_reference
     from .specs import spec
     ref = plane_light_reference(load_light_scene(scene, spec("independent"), 1, size, "area"))
     ref.setflags(write=False)
@@ -69,7 +69,7 @@ def reference(scene: str, size: int, out_dir: Path,
     # is another image
     path = (Path(out_dir) / "references" /
             f"{scene}-{size}-{mi.variant()}-hidden-independent{spp}.exr")
-    from .rendering import cached_reference, timed_render
+    from .scored_renders import cached_reference, timed_render
 
     def render():
         loaded = load_light_scene(scene, spec("independent"), spp, size, "area")
@@ -81,7 +81,7 @@ def reference(scene: str, size: int, out_dir: Path,
 def render_job(scene: str, spec: SamplerSpec, spp: int, strategy: str, *, seeds,
                repeats: int, size: int, variant: str, out_dir: Path,
                reference_spp: int = REFERENCE_SPP) -> list[dict]:
-    from .rendering import render_and_score
+    from .scored_renders import render_and_score
     ref, ref_kind = reference(scene, size, out_dir, reference_spp)
     rows = render_and_score(lambda: load_light_scene(scene, spec, spp, size, strategy),
                             {"rmse": ref}, seeds=seeds, repeats=repeats, out_dir=out_dir,
@@ -155,7 +155,7 @@ def generation_timing_job(spec: SamplerSpec, *, lanes: int, spp: int, repeats: i
     map in a Dr.Jit kernel (no rendering): the cost the paper's section 5.1 compares."""
     import mitsuba as mi
     from .. import timing
-    from ..mitsuba import register
+    from ..mitsuba_plugins import register
     from ..sampling import sample_spherical_triangle
     register()
     sampler = mi.load_dict(spec.sampler_dict(spp))

@@ -45,7 +45,7 @@ def paper_reference(pattern: str, size: int, out_dir: Path) -> np.ndarray:
     path = (Path(out_dir) / "references" /
             f"{pattern}-{size}-{mi.variant()}-stratified{PAPER_REFERENCE_SPP}.exr")
     from .specs import spec
-    from .rendering import cached_reference, timed_render
+    from .scored_renders import cached_reference, timed_render
 
     def render():
         scene = load_pattern_scene(pattern, spec("stratified"), PAPER_REFERENCE_SPP, size)
@@ -56,7 +56,7 @@ def paper_reference(pattern: str, size: int, out_dir: Path) -> np.ndarray:
 def render_job(pattern: str, spec: SamplerSpec, spp: int, *, seeds, repeats: int, size: int,
                variant: str, out_dir: Path) -> list[dict]:
     """Render and score one (pattern, sampler, spp); one row per seed."""
-    from .rendering import render_and_score
+    from .scored_renders import render_and_score
     out_dir = Path(out_dir)
     references = {"rmse_exact": exact_reference(pattern, size),
                   "rmse_paper_reference": paper_reference(pattern, size, out_dir)}
@@ -76,7 +76,7 @@ def pixel_point_sets(spec: SamplerSpec, spp: int, pixels: int, seed: int = 0) ->
     """The first-pair samples of ``pixels`` pixels, shape (pixels, spp_rendered, 2), read
     from the sampler exactly as the render loop lays out its wavefront."""
     import mitsuba as mi
-    from ..mitsuba import register
+    from ..mitsuba_plugins import register
     register()
     sampler = mi.load_dict(spec.sampler_dict(spp))
     n = sampler.sample_count()

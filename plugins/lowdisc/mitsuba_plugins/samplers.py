@@ -457,7 +457,7 @@ def sampler_class(name: str) -> type:
     family = sequences.record(name)
     return type(f"{name.capitalize()}Sampler", (_variant_base(),), {
         "family": family,
-        "__doc__": f"lowdisc ``{name}`` sampler (see lowdisc.mitsuba.samplers)."})
+        "__doc__": f"lowdisc ``{name}`` sampler (see lowdisc.mitsuba_plugins.samplers)."})
 
 
 SCALAR_COST_MESSAGE = (

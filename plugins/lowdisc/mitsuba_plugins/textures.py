@@ -206,7 +206,7 @@ def register() -> None:
     Mitsuba variant."""
     import mitsuba as mi
     if mi.variant() is None:
-        raise RuntimeError("lowdisc.mitsuba.textures.register(): no Mitsuba variant is "
+        raise RuntimeError("lowdisc.mitsuba_plugins.textures.register(): no Mitsuba variant is "
                            "active; call mi.set_variant(...) first")
     if mi.variant() in _REGISTERED:
         return

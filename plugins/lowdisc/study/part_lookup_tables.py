@@ -27,9 +27,9 @@ from .specs import SamplerSpec, spec
 
 def table_job(pattern: str, spec: SamplerSpec, spp: int, *, size: int, repeats: int,
               variant: str) -> list[dict]:
-    from ..mitsuba.scenes import load_scene
-    from .rendering import render_scene
-    from ..mitsuba import samplers
+    from ..mitsuba_plugins.scenes import load_scene
+    from .scored_renders import render_scene
+    from ..mitsuba_plugins import samplers
     modes = (True,) if spec.type == "gfsr" else (False, True)
     scenes = {}
     for table in modes:

@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import patterns
 from .parts import Part
-from .patterns import pattern_configure, pattern_renders, pattern_summary, render_jobs
+from .part_patterns import pattern_configure, pattern_renders, pattern_summary, render_jobs
 from .reporting import fmt, label_axes, pyplot, save_plot
 
 

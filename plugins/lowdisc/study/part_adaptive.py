@@ -34,7 +34,7 @@ FIG12_ROUND_SIZE = 16
 def _round_points(spec: SamplerSpec, rounds: int, size: int, pixel: int = 0):
     """(rounds, size, 2): pair-0 samples of one pixel read in consecutive rounds."""
     import mitsuba as mi
-    from ..mitsuba import register
+    from ..mitsuba_plugins import register
     register()
     sampler = mi.load_dict(spec.sampler_dict(size))
     sampler.set_max_sample_count(rounds * size)
@@ -89,8 +89,8 @@ def fig12_job(labels, *, variant: str, out_dir: Path) -> list[dict]:
 
 def _load(scene: str, spec: SamplerSpec, size: int):
     from .. import patterns
-    from ..mitsuba.scenes import load_scene, plane_light_reference
-    from .patterns import exact_reference, load_pattern_scene
+    from ..mitsuba_plugins.scenes import load_scene, plane_light_reference
+    from .part_patterns import exact_reference, load_pattern_scene
     if scene in patterns.names():
         return load_pattern_scene(scene, spec, 4, size), exact_reference(scene, size)
     loaded = load_scene(scene, sampler=spec.type, spp=4, sampler_props=spec.props_dict,
@@ -183,7 +183,7 @@ def jobs(config, job_id, out_dir) -> list[Job]:
 def _scenes() -> tuple:
     """Scenes with an exact reference: the patterns and the planes under one light."""
     from .. import patterns
-    from .lights import LIGHT_SCENES
+    from .part_lights import LIGHT_SCENES
     return patterns.names() + tuple(s for s, (_, reference) in LIGHT_SCENES.items()
                                     if reference == "exact")
 
