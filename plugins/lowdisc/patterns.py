@@ -106,6 +106,25 @@ def zoneplate_max_k(width: int, height: int, arithmetic: str = "float32",
     return min(arithmetic_bound, grid_bound)
 
 
+def check_zoneplate_k(width: int, height: int, k, arithmetic: str = "float32",
+                      coordinates: str | None = None, where: str = "") -> float:
+    """The zone plate's k (``zoneplate_k``: pi / width when None), or ValueError when it
+    exceeds ``zoneplate_max_k`` for this film and precision (``where`` names the variant
+    in the message): beyond it the rings cannot be rendered (at k = 1e30 a float32 kernel
+    returned 1.0 everywhere)."""
+    k = zoneplate_k(width, k)
+    coordinates = arithmetic if coordinates is None else coordinates
+    limit = zoneplate_max_k(width, height, arithmetic, coordinates)
+    if k > limit:
+        raise ValueError(
+            f"k must be at most {limit:.4g} rad per px^2 for a {width} x {height} zoneplate"
+            f"{where} ({arithmetic} arithmetic, {coordinates} film coordinates): beyond it "
+            f"the pattern's error exceeds {ZONEPLATE_MAX_ERROR:g} or its phase turns by more "
+            f"than {ZONEPLATE_MAX_TURN:g} between neighbouring film coordinates "
+            f"(lowdisc.patterns.zoneplate_max_k); got {k!r}")
+    return k
+
+
 def check_grid(spacing, line_width) -> tuple[float, float]:
     """``(spacing, line_width)`` as floats, with 0 < spacing and 0 < line_width < spacing/sqrt(2).
 

@@ -22,11 +22,11 @@ references.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import timing
 from .tracing import render_guard
 
 
@@ -134,14 +134,11 @@ def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
 
         sums = np.zeros((replicates, pixels, channels))
         counts = np.zeros(pixels, dtype=np.int64)          # per replicate
-        active = np.arange(pixels, dtype=np.int64)
         per_rep = start_spp // replicates
-        rounds, start = [], time.perf_counter()
-        while active.size:
-            t0 = time.perf_counter()
-            already = counts[active[0]]
-            add = per_rep if already == 0 else already      # double the prefix
-            add = min(add, max_spp // replicates - already)
+        rounds = []
+
+        def render_round(active, already, add):
+            """Per-slot sample sums (active pixels, replicates, channels) of one round."""
             lanes = active.size * replicates * add
             lane = dr.arange(mi.UInt32, lanes)
             # Opaque round constants: every round reuses one compiled kernel.
@@ -161,20 +158,30 @@ def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
             dr.eval(*values)  # one kernel for all channels, not one per block sum
             part = np.stack([np.array(dr.block_sum(values[c], add), dtype=np.float64)
                              for c in range(channels)], axis=-1)
-            part = part.reshape(active.size, replicates, channels)
-            sums[:, active, :] += part.transpose(1, 0, 2)
-            counts[active] += add
             dr.sync_thread()
-            rounds.append({"round": len(rounds), "active_pixels": int(active.size),
-                           "samples": int(lanes), "time_s": time.perf_counter() - t0})
-            done = counts[active] >= max_spp // replicates
-            if target is not None:
-                se, mean = _replicate_error(sums[:, active, :], counts[active])
-                if error == "relative":
-                    se = se / np.maximum(np.abs(mean.mean(axis=1)), floor)
-                done |= se <= target
-            active = active[~done]
-    total_time = time.perf_counter() - start
+            return part.reshape(active.size, replicates, channels), lanes
+
+        def all_rounds():
+            active = np.arange(pixels, dtype=np.int64)
+            while active.size:
+                already = counts[active[0]]
+                add = per_rep if already == 0 else already      # double the prefix
+                add = min(add, max_spp // replicates - already)
+                (part, lanes), seconds = timing.time_host(
+                    lambda: render_round(active, already, add))
+                sums[:, active, :] += part.transpose(1, 0, 2)
+                counts[active] += add
+                rounds.append({"round": len(rounds), "active_pixels": int(active.size),
+                               "samples": int(lanes), "time_s": seconds})
+                done = counts[active] >= max_spp // replicates
+                if target is not None:
+                    se, mean = _replicate_error(sums[:, active, :], counts[active])
+                    if error == "relative":
+                        se = se / np.maximum(np.abs(mean.mean(axis=1)), floor)
+                    done |= se <= target
+                active = active[~done]
+
+        _, total_time = timing.time_host(all_rounds)
     se, mean = _replicate_error(sums, counts)
     shape = (height, width) if channels == 1 else (height, width, channels)
     image = (mean[:, 0] if channels == 1 else mean).reshape(shape)

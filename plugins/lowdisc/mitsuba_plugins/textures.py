@@ -129,20 +129,10 @@ def _classes():
 
         def __init__(self, props):
             super().__init__(props)
-            k = props["k"] if "k" in props else None
-            self.k = _named(self.kind, patterns.zoneplate_k, self.width, k)
-            # Beyond this k the variant's floats cannot render the rings (at k = 1e30 a
-            # float32 kernel returned 1.0 everywhere): refuse rather than render garbage.
-            arithmetic, coordinates = _precisions()
-            limit = patterns.zoneplate_max_k(self.width, self.height, arithmetic, coordinates)
-            if self.k > limit:
-                raise ValueError(
-                    f"k must be at most {limit:.4g} rad per px^2 for a {self.width} x "
-                    f"{self.height} zoneplate texture in {mi.variant()} ({arithmetic} "
-                    f"arithmetic, {coordinates} film coordinates): beyond it the pattern's "
-                    f"error exceeds {patterns.ZONEPLATE_MAX_ERROR:g} or its phase turns by "
-                    f"more than {patterns.ZONEPLATE_MAX_TURN:g} between neighbouring film "
-                    f"coordinates (lowdisc.patterns.zoneplate_max_k); got {self.k!r}")
+            # refused beyond what the variant's floats can render, not rendered wrong
+            self.k = _named(self.kind, patterns.check_zoneplate_k, self.width, self.height,
+                            props["k"] if "k" in props else None, *_precisions(),
+                            f" texture in {mi.variant()}")
 
         def value(self, x, y):
             return patterns.zoneplate(x, y, self.width, self.height, self.k)
