@@ -15,7 +15,7 @@ def study(monkeypatch):
     monkeypatch.delenv("LOWDISC_VARIANT", raising=False)
     ran = []
 
-    def fake_run_study(config, out_dir, variant=None, progress=True):
+    def fake_run_study(config, out_dir, variant=None, progress=True, **where):
         ran.append(config)
         return {"ran": 0, "skipped": 0, "rows": 0, "out_dir": str(out_dir)}
     monkeypatch.setattr("lowdisc.study.run_study", fake_run_study)

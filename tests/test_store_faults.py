@@ -160,9 +160,11 @@ def test_a_broken_job_is_redone_and_named_in_one_line(study, template, variant, 
     image = rows[0]["image"]
     damage(study, jid, image)
     counts, err = rerun(study, variant, capfd)
-    assert counts["ran"] == 1 and counts["skipped"] == 3
+    # the job and the other job of its timing group (sobol and independent, one spp)
+    assert counts["ran"] == 2 and counts["skipped"] == 2
     assert len(err) == 1 and err[0].startswith(f"lowdisc: redoing {jid}: "
                                                + says.format(jid=jid, image=image)), err
+    assert "and with it its timing group 'render zoneplate 16px 4spp" in err[0]
     assert images.read_exr(study / image).shape == (16, 16)   # rebuilt
     assert store.ResultStore(study).done(jid)
     assert len(results(study)) == len(results(template))
@@ -235,8 +237,9 @@ def test_a_truncated_reference_is_recomputed(study, template, variant, capfd):
     reference.write_bytes(reference.read_bytes()[:300])
     (study / "rows" / f"{jid}.json").unlink()       # a job that needs the reference
     counts, err = rerun(study, variant, capfd)
-    assert counts["ran"] == 1
-    assert len(err) == 1 and err[0].startswith(
+    assert counts["ran"] == 2                       # with the other job of its timing group
+    assert len(err) == 2 and err[0].startswith("lowdisc: redoing timing group "), err
+    assert err[1].startswith(
         f"lowdisc: recomputing a reference: {reference} is not a readable EXR"), err
     again = store.ResultStore(study).get(jid)
     assert again[0]["rmse_paper_reference"] == rows[0]["rmse_paper_reference"]
@@ -322,9 +325,14 @@ def test_a_killed_study_resumes_and_its_temporaries_go(tmp_path, variant, capsys
     assert all(st.check(jid) is None for jid in kept)       # nothing half-written
     monkeypatch.setattr(store, "STALE_TEMP_S", 0, raising=False)   # the kill left them
     ran, skipped, err = _resume(args, capsys)
-    assert skipped == len(kept) and ran + skipped == 8, err
+    rows = json.loads((tmp_path / "results.json").read_text())
+    assert len(rows) == 8
+    # kept jobs are kept unless their timing group was cut short (then redone whole)
+    group_of = {r["job"]: r["timing_group"] for r in rows}
+    whole = [j for j in kept if all(k in kept for k, g in group_of.items()
+                                    if g == group_of[j])]
+    assert skipped == len(whole) and ran + skipped == 8, err
     assert not list(tmp_path.rglob("*.part"))
-    assert len(json.loads((tmp_path / "results.json").read_text())) == 8
 
 
 def test_two_studies_into_one_folder_at_once(tmp_path, variant, capsys):

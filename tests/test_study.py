@@ -54,7 +54,7 @@ def test_interrupted_study_keeps_finished_jobs_and_resumes(tmp_path, variant, mo
     real = runner.run_jobs
     calls = {"n": 0}
 
-    def interrupt_after_two(jobs, st, variant_for, progress=True):
+    def interrupt_after_two(jobs, st, variant_for, progress=True, **kwargs):
         for job in jobs:
             fn = job.run
 
@@ -64,7 +64,7 @@ def test_interrupted_study_keeps_finished_jobs_and_resumes(tmp_path, variant, mo
                     raise KeyboardInterrupt
                 return fn(v)
             job.run = wrapped
-        return real(jobs, st, variant_for, progress)
+        return real(jobs, st, variant_for, progress, **kwargs)
 
     monkeypatch.setattr("lowdisc.study.run_jobs", interrupt_after_two)
     with pytest.raises(KeyboardInterrupt):

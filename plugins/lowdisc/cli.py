@@ -29,6 +29,12 @@ How the study's options reach its parts (patterns, curves, lights, adaptive, tab
 - ``--seeds N``: patterns, curves, lights, adaptive (tables are timings with fixed seeds).
 - ``--repeats N``: patterns, curves, lights, tables (adaptive times every render once).
 
+Where the jobs run (``lowdisc.study.distributed``): in this process by default;
+``--workers N`` on a Dask LocalCluster of N processes here; ``--scheduler ADDRESS`` (or
+``$LOWDISC_SCHEDULER``) on a running Dask cluster. The unit of work is a timing group (the
+jobs whose times are compared: one scene, size, spp and variant, all samplers), run whole
+on one worker. ``--jit-threads N`` sets Dr.Jit's threads per rendering process.
+
 A part that these options leave nothing to run (no scene, or no sampler it can use) is an
 error when --parts names it; without --parts it is left out, with a note on stderr. An
 option, scene or sampler that no part of the run uses (``--parts tables --seeds 3``,
@@ -202,10 +208,40 @@ def cmd_study(args) -> int:
     out = _out_dir(args.out) if args.out is not None else Path(f"results/study-{config.name}")
     _check_variant(args.variant)
     _check_writable(out)
-    summary = run_study(config, out, variant=args.variant, progress=not args.quiet)
+    where = _cluster_options(args)
+    summary = run_study(config, out, variant=args.variant, progress=not args.quiet, **where)
     print(f"lowdisc study ({config.name}): {summary['ran']} jobs run, {summary['skipped']} "
           f"kept from before, {summary['rows']} rows; report: {out / 'report.md'}")
     return 0
+
+
+def _cluster_options(args) -> dict:
+    """scheduler, workers, jit_threads for run_study from --scheduler (else
+    $LOWDISC_SCHEDULER), --workers and --jit-threads, checked."""
+    import os
+    from .study.distributed import ENV_VAR, MAX_JIT_THREADS, MAX_WORKERS
+    source, scheduler = "--scheduler", _text(args.scheduler, "--scheduler")
+    if scheduler is None and os.environ.get(ENV_VAR, "").strip():
+        source, scheduler = f"${ENV_VAR}", os.environ[ENV_VAR].strip()
+    if scheduler is not None and "://" not in scheduler:
+        raise UsageError(f"{source} takes a Dask scheduler address such as "
+                         f"tcp://host:8786, got {scheduler!r}")
+    workers = args.workers
+    if workers is not None:
+        _bounded(workers, "--workers", 1, MAX_WORKERS, "worker processes of a LocalCluster")
+        if scheduler is not None:
+            raise UsageError(f"--workers starts a LocalCluster here, {source} names a "
+                             "running cluster (with workers of its own): give one of them")
+    if args.jit_threads is not None:
+        _bounded(args.jit_threads, "--jit-threads", 1, MAX_JIT_THREADS,
+                 "Dr.Jit threads per rendering process")
+    if scheduler is not None or workers is not None:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise UsageError(f"{'--workers' if workers else source} needs dask.distributed, "
+                             "which is not installed: run `./run setup`") from None
+    return {"scheduler": scheduler, "workers": workers, "jit_threads": args.jit_threads}
 
 
 def _study_config(args):
@@ -436,6 +472,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--parts", help="comma-separated parts to run "
                    "(patterns, curves, lights, adaptive, tables; default: all that the "
                    "options leave something to run)")
+    s.add_argument("--scheduler", help="a running Dask scheduler (tcp://host:8786) to send "
+                   "the study's timing groups to (default: $LOWDISC_SCHEDULER, else none: "
+                   "jobs run in this process); --out must be a folder every worker sees")
+    s.add_argument("--workers", type=int, help="run on a Dask LocalCluster of this many worker "
+                   "processes here, 1..256, sharing the cores out (default: none, in-process)")
+    s.add_argument("--jit-threads", type=int, help="Dr.Jit threads per rendering process, "
+                   "1..1024 (default: every core in-process; cores / workers on a "
+                   "LocalCluster; the worker's own on --scheduler)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(fn=cmd_study)
 
@@ -464,9 +508,10 @@ def main(argv=None) -> int:
         return 2
     except Exception as err:
         from .images import ImageError
+        from .study.distributed import ClusterError
         from .study.store import StoreError
         from .variants import VariantError
-        if isinstance(err, (StoreError, ImageError)):   # a damaged file, named in one line
+        if isinstance(err, (StoreError, ImageError, ClusterError)):   # one line says it
             print(f"lowdisc: error: {err}", file=sys.stderr)
             return 1
         if not isinstance(err, VariantError):

@@ -31,6 +31,7 @@ that a benchmark can count kernels around each call and tests can use a fake clo
 
 from __future__ import annotations
 
+import os
 import random
 import statistics
 import time
@@ -171,3 +172,52 @@ def interleaved(calls, rounds: int, *, warmup_seed: int | None, order_seed: int 
             if keep_values:
                 values[k].append(value)
     return Rounds(series, orders, warmup_values, values)
+
+
+# -- where a time was measured ------------------------------------------------------------
+
+def machine() -> dict:
+    """Where this process measures times: ``host`` (its name), ``device`` (the CPU model,
+    or the GPU's name in a CUDA variant), ``jit_threads`` (Dr.Jit's worker threads, which
+    render an LLVM kernel). Every study row records them, so that a report over rows from
+    several machines can tell which times may be compared."""
+    import os
+    import platform
+    import socket
+    info = {"host": socket.gethostname(), "device": _cpu_model() or platform.machine(),
+            "jit_threads": os.cpu_count()}
+    try:
+        import drjit as dr
+        import mitsuba as mi
+        info["jit_threads"] = int(dr.thread_count())
+        if mi.variant() and mi.variant().startswith("cuda"):
+            info["device"] = _gpu_name() or "CUDA GPU"
+    except Exception:       # no Dr.Jit or no variant yet: the CPU is what there is
+        pass
+    return info
+
+
+def _cpu_model() -> str | None:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return None
+
+
+def _gpu_name() -> str | None:
+    import subprocess
+    try:
+        out = subprocess.run(["nvidia-smi", "--query-gpu=name", "--format=csv,noheader"],
+                             capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    visible = os.environ.get("CUDA_VISIBLE_DEVICES", "0").split(",")[0]
+    names = out.stdout.strip().splitlines()
+    try:
+        return names[int(visible)] if names else None
+    except (ValueError, IndexError):
+        return names[0] if names else None

@@ -34,18 +34,27 @@ def build_jobs(config: StudyConfig, out_dir: Path, chosen: dict | None = None) -
     for name, part in parts.registry().items():
         if name in config.parts:
             for job in part.jobs(config, job_id, out_dir):
+                if job.id not in jobs and job.timing_group:   # one variant's times
+                    job.timing_group += f" {chosen.get(job.colour, job.colour)}"
                 jobs.setdefault(job.id, job)
     return list(jobs.values())
 
 
 def run_study(config: StudyConfig, out_dir: Path, variant: str | None = None,
-              progress: bool = True) -> dict:
+              progress: bool = True, scheduler: str | None = None,
+              workers: int | None = None, jit_threads: int | None = None) -> dict:
     """Run (or resume) the study in ``out_dir``; returns counts of jobs run and kept.
 
     The variants are resolved first (mono for grey patterns, rgb for coloured scenes, on
     the backend asked for) and enter the job ids, so a rerun with another variant, size or
     seed list renders anew instead of mixing with old rows; the results and the report
     cover exactly the jobs of this configuration.
+
+    Jobs run in this process by default; ``scheduler`` (a Dask scheduler's address) or
+    ``workers`` (a LocalCluster of that many processes) send each timing group to a Dask
+    worker instead (``lowdisc.study.distributed``). ``jit_threads``: Dr.Jit's thread count
+    in every process that renders (default: Dr.Jit's own, every core; a LocalCluster's
+    workers share the cores out).
     """
     from .. import variants
     out_dir = Path(out_dir)
@@ -68,7 +77,20 @@ def run_study(config: StudyConfig, out_dir: Path, variant: str | None = None,
         return variants.set_variant(chosen[colour])
 
     jobs = build_jobs(config, out_dir, chosen)
-    counts = run_jobs(jobs, store, variant_for, progress=progress)
+    if scheduler is None and workers is None:
+        import drjit as dr
+        before = dr.thread_count()
+        if jit_threads is not None:
+            dr.set_thread_count(int(jit_threads))
+        try:
+            counts = run_jobs(jobs, store, variant_for, progress=progress)
+        finally:
+            dr.set_thread_count(before)
+    else:
+        from . import distributed
+        with distributed.Cluster(scheduler, workers, jit_threads, chosen["rgb"]) as cluster:
+            counts = run_jobs(jobs, store, variant_for, progress=progress,
+                              executor=cluster.executor(chosen))
     rows = store.collect(jobs=[job.id for job in jobs])
     from . import report
     report.write_report(config, rows, out_dir)

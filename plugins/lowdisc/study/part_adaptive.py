@@ -176,7 +176,8 @@ def jobs(config, job_id, out_dir) -> list[Job]:
                                 targets=config.adaptive_targets,
                                 max_spp=config.adaptive_max_spp,
                                 replicates=config.adaptive_replicates,
-                                seeds=config.seeds, out_dir=out_dir)))
+                                seeds=config.seeds, out_dir=out_dir),
+                           timing_group=f"adaptive {scene} {config.adaptive_size}px"))
     return out
 
 

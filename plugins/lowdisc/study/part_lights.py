@@ -196,7 +196,8 @@ def jobs(config, job_id, out_dir) -> list[Job]:
                                    bind(render_job, scene, spec(label), n, strategy,
                                         seeds=config.seeds, repeats=config.repeats,
                                         size=config.light_size, out_dir=out_dir,
-                                        reference_spp=config.light_reference_spp)))
+                                        reference_spp=config.light_reference_spp),
+                                   timing_group=f"light {scene} {config.light_size}px {n}spp"))
     out.append(Job(job_id(colour="rgb", kind="sphere_points", counts=[256, 1024]),
                    "lights", "rgb", "spherical-triangle point figures",
                    bind(figures_job, out_dir=out_dir)))
@@ -206,7 +207,8 @@ def jobs(config, job_id, out_dir) -> list[Job]:
                      repeats=max(3, config.repeats), timed="kernel: generation + map")
         out.append(Job(jid, "lights", "rgb", f"generation + Arvo map {label}",
                        bind(generation_timing_job, spec(label), lanes=config.generation_lanes,
-                            spp=256, repeats=max(3, config.repeats))))
+                            spp=256, repeats=max(3, config.repeats)),
+                       timing_group=f"generation {config.generation_lanes} lanes 256spp"))
     return out
 
 

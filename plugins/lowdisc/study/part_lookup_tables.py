@@ -76,7 +76,8 @@ def jobs(config, job_id, out_dir) -> list[Job]:
                              size=config.size, repeats=config.repeats)
                 out.append(Job(jid, "tables", "mono", f"table {pattern} {label} {n} spp",
                                bind(table_job, pattern, spec(label), n, size=config.size,
-                                    repeats=config.repeats)))
+                                    repeats=config.repeats),
+                               timing_group=f"table {pattern} {config.size}px {n}spp"))
     return out
 
 

@@ -124,7 +124,8 @@ def render_jobs(config, job_id, out_dir) -> list[Job]:
                          size=config.size, seeds=list(config.seeds), repeats=config.repeats)
             jobs.append(Job(jid, "patterns", "mono", f"{pattern} {label} {n} spp",
                             bind(render_job, pattern, spec(label), n, seeds=config.seeds,
-                                 repeats=config.repeats, size=config.size, out_dir=out_dir)))
+                                 repeats=config.repeats, size=config.size, out_dir=out_dir),
+                            timing_group=f"render {pattern} {config.size}px {n}spp"))
     return jobs
 
 

@@ -1,4 +1,4 @@
-"""Running a study: jobs in order, each recorded when finished, with a progress bar.
+"""Running a study: jobs in timing groups, each job recorded when finished.
 
 Jobs are plain records (id, part, description, a function to call). A job the store holds
 as finished, with everything it wrote intact (``ResultStore.check``), is skipped, so an
@@ -6,6 +6,22 @@ interrupted study resumes where it stopped; a job kept from before but broken (i
 file or one of its images damaged or gone) is redone, with one line on stderr saying why.
 Parts that need another colour mode (mono for grey patterns, rgb for the coloured light
 scenes) switch the Mitsuba variant between jobs, keeping the backend the user chose.
+
+**Timing groups.** The study compares times between samplers, and a time means something
+only beside times measured on the same machine, under the same load, by the same process.
+So the jobs whose times are compared with each other (one scene, size, spp and variant,
+every sampler: a part sets ``Job.timing_group``) form one group, the unit of work of every
+executor: a group runs whole, in one process, its jobs in a seeded shuffled order
+(``group_order``: no sampler always runs first, on a cold cache, or after the same
+neighbour), and each of its rows records the group, the group's run (``timing_run``, a
+fresh token per run of the group) and where it ran (``lowdisc.timing.machine``: host,
+CPU or GPU, Dr.Jit threads). A group of which only some jobs are finished (a run
+interrupted inside it) is redone whole on resume, so that the times of a group always
+come from one run. A job without a group is compared with no other and forms its own.
+
+The executors: ``run_serial`` runs the groups one after another in this process (the
+default); ``lowdisc.study.distributed`` sends each group to a Dask worker. Either way
+rows reach the store only here, in the process that owns the study directory.
 
 Every job's scenes are freed as soon as it ends (a cyclic collection after each job), so
 that no finished scene stays registered with Mitsuba into the next job's trace (see
@@ -17,9 +33,11 @@ instead of the ~80 ms of a full pass over Mitsuba's and matplotlib's objects.
 from __future__ import annotations
 
 import gc
+import hashlib
 import sys
 import time
-from dataclasses import dataclass
+import uuid
+from dataclasses import dataclass, field
 from typing import Callable
 
 from ..tracing import free_garbage
@@ -34,6 +52,77 @@ class Job:
     colour: str            # Mitsuba colour mode the job needs: "mono" or "rgb"
     description: str
     run: Callable[[str], list]   # called with the variant name; returns rows
+    timing_group: str | None = None   # jobs whose times are compared (None: with no other)
+
+
+@dataclass
+class Group:
+    """Jobs whose times are compared with each other: they run together, in one process."""
+    key: str                  # the jobs' timing_group, or the id of a job alone
+    jobs: list = field(default_factory=list)
+
+
+# The order of the jobs inside a group; fixed, so that a rerun visits them alike.
+GROUP_ORDER_SEED = 1997
+
+
+def timing_groups(jobs: list[Job]) -> list[Group]:
+    """The jobs' timing groups, in the order of their first jobs."""
+    groups: dict[str, Group] = {}
+    for job in jobs:
+        key = job.timing_group or job.id
+        groups.setdefault(key, Group(key)).jobs.append(job)
+    return list(groups.values())
+
+
+def group_order(group: Group, seed: int = GROUP_ORDER_SEED) -> list[Job]:
+    """The group's jobs in a seeded shuffled order (a hash of seed, group and job id)."""
+    def rank(job):
+        return hashlib.sha1(f"{seed}:{group.key}:{job.id}".encode()).digest()
+    return sorted(group.jobs, key=rank)
+
+
+def _annotate(rows, job: Job, group: Group, run_token: str, where: dict) -> None:
+    if not isinstance(rows, list):
+        return                       # the store refuses it, naming the job
+    for row in rows:
+        if isinstance(row, dict):
+            row.setdefault("job", job.id)
+            row["protocol"] = result_store.STORE_PROTOCOL   # which code's results
+            row["timing_group"] = group.key
+            row["timing_run"] = run_token
+            row.update(where)
+
+
+def run_group(group: Group, variant_for: Callable[[str], str],
+              on_job: Callable | None = None, before_job: Callable | None = None
+              ) -> dict[str, list]:
+    """Run one timing group in this process; {job id: rows}. ``before_job(job)`` is called
+    as each job starts, ``on_job(job, rows)`` as it finishes (the serial executor stores
+    it there and then)."""
+    from .. import timing
+    token = uuid.uuid4().hex[:12]
+    results = {}
+    for job in group_order(group):
+        if before_job is not None:
+            before_job(job)
+        variant = variant_for(job.colour)
+        rows = job.run(variant)
+        free_garbage()
+        _annotate(rows, job, group, token, timing.machine())
+        results[job.id] = rows
+        if on_job is not None:
+            on_job(job, rows)
+    return results
+
+
+def run_serial(groups: list[Group], store: ResultStore, variant_for, started, finished):
+    """The default executor: every group in this process, one after another."""
+    for group in groups:
+        def store_job(job, rows):
+            store.put(job.id, rows)
+            finished(job)
+        run_group(group, variant_for, on_job=store_job, before_job=started)
 
 
 class Progress:
@@ -70,38 +159,50 @@ class Progress:
 
 
 def run_jobs(jobs: list[Job], store: ResultStore, variant_for: Callable[[str], str],
-             progress: bool = True) -> dict:
-    """Run every unfinished job; returns counts of run and skipped jobs."""
+             progress: bool = True, executor: Callable | None = None) -> dict:
+    """Run every unfinished timing group (``executor``: ``run_serial`` by default, or
+    ``distributed.DaskExecutor(...)``); returns counts of jobs run and skipped."""
     bar = Progress(len(jobs)) if progress else None
-    ran = skipped = 0
+
+    def note(message):
+        if bar:
+            bar.note(message)
+        else:
+            print(message, file=sys.stderr)
+    todo, skipped = [], 0
+    for group in timing_groups(jobs):
+        problems = {job.id: store.check(job.id) for job in group.jobs}
+        missing = [job for job in group.jobs if problems[job.id] is not None]
+        if not missing:
+            skipped += len(group.jobs)
+            continue
+        kept = len(group.jobs) - len(missing)
+        whole = (f"timing group {group.key!r} whole: its times are compared only within "
+                 "one run of the group")
+        broken = [job for job in missing if store.row_path(job.id).exists()]
+        for k, job in enumerate(broken):           # kept from before, but broken
+            note(f"lowdisc: redoing {job.id}: {problems[job.id]}"
+                 + (f"; and with it its {whole}" if kept and k == 0 else ""))
+        if kept and not broken:                    # a run stopped inside the group
+            note(f"lowdisc: redoing {whole} ({kept} of its {len(group.jobs)} jobs were "
+                 "finished)")
+        todo.append(group)
+    done = [skipped]
+    if bar and skipped:
+        bar.show(skipped, f"{skipped} jobs done before")
+
+    def started(job):
+        if bar:
+            bar.show(done[0], job.description)
+
+    def finished(job):
+        done[0] += 1
+        if bar:
+            bar.show(done[0], job.description)
     gc.collect()
     gc.freeze()  # undone below; an exception leaves it frozen, which only keeps memory
-    for i, job in enumerate(jobs):
-        problem = store.check(job.id)
-        if problem is None:
-            skipped += 1
-            if bar:
-                bar.show(i + 1, f"done before: {job.description}")
-            continue
-        if store.row_path(job.id).exists():     # kept from before, but broken
-            message = f"lowdisc: redoing {job.id}: {problem}"
-            if bar:
-                bar.note(message)
-            else:
-                print(message, file=sys.stderr)
-        if bar:
-            bar.show(i, job.description)
-        variant = variant_for(job.colour)
-        rows = job.run(variant)
-        free_garbage()
-        for row in rows:
-            row.setdefault("job", job.id)
-            row["protocol"] = result_store.STORE_PROTOCOL   # which code's results
-        store.put(job.id, rows)
-        ran += 1
-        if bar:
-            bar.show(i + 1, job.description)
+    (executor or run_serial)(todo, store, variant_for, started, finished)
     gc.unfreeze()
     if bar:
         bar.close()
-    return {"ran": ran, "skipped": skipped}
+    return {"ran": done[0] - skipped, "skipped": skipped, "groups": len(todo)}

@@ -1,0 +1,207 @@
+"""The study on a Dask LocalCluster: the same rows as a serial run, times only per timing
+group, a killed worker losing nothing, and the command line's checks."""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import jit_variant
+
+pytest.importorskip("mitsuba")
+pytest.importorskip("distributed")
+
+from lowdisc import cli  # noqa: E402
+from lowdisc.study import runner, store  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+# where a time was measured, and the times themselves: the only fields that may differ
+# between two runs of one study
+TIMING_FIELDS = re.compile(r"time|warmup|compile|^timing_run$|^host$|^device$|^jit_threads$")
+
+
+def study_args(out, variant, *extra):
+    return ["study", "--out", str(out), "--variant", variant, "--parts", "patterns",
+            "--samplers", "sobol,independent,halton", "--size", "32", "--spp", "4,16",
+            "--repeats", "2", "--quiet", *extra]
+
+
+@pytest.fixture(scope="module")
+def variant():
+    from lowdisc import variants
+    try:
+        return variants.in_colour(jit_variant("mono"), "mono")
+    except variants.VariantError as err:
+        pytest.skip(str(err))
+
+
+def _run(args):
+    assert cli.main(args) == 0
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory, variant):
+    out = tmp_path_factory.mktemp("serial")
+    _run(study_args(out, variant, "--jit-threads", "1"))
+    return out
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory, variant):
+    out = tmp_path_factory.mktemp("cluster")
+    _run(study_args(out, variant, "--workers", "2", "--jit-threads", "1"))
+    return out
+
+
+def rows(out):
+    return json.loads((out / "results.json").read_text())
+
+
+def scored(out) -> dict:
+    """{(job, seed): the row without its times and where they were measured}"""
+    return {(r["job"], r.get("seed")): {k: v for k, v in r.items()
+                                        if not TIMING_FIELDS.search(k)}
+            for r in rows(out)}
+
+
+def differences(a: dict, b: dict) -> list:
+    """(row, field, value in a, value in b) wherever two scored studies differ"""
+    return [(key, f, a[key].get(f), b[key].get(f)) for key in a.keys() & b.keys()
+            for f in a[key].keys() | b[key].keys() if a[key].get(f) != b[key].get(f)]
+
+
+def test_a_cluster_run_scores_exactly_as_the_serial_run(serial, cluster):
+    a, b = scored(serial), scored(cluster)
+    assert a.keys() == b.keys() and len(a) == 18        # 12 renders x 1 seed + 6 point sets
+    assert differences(a, b) == []
+    images = [r["image"] for r in rows(serial) if r.get("image")]
+    assert len(images) == 12
+    for rel in images:                                  # bit-identical, not only close
+        assert (serial / rel).read_bytes() == (cluster / rel).read_bytes(), rel
+
+
+def test_times_come_in_groups_each_from_one_run_on_one_machine(cluster, variant):
+    by_group = {}
+    for row in rows(cluster):
+        assert {"timing_group", "timing_run", "host", "device", "jit_threads"} <= set(row)
+        by_group.setdefault(row["timing_group"], []).append(row)
+    renders = {k: rs for k, rs in by_group.items() if k.startswith("render ")}
+    # one group per (pattern, spp) of this variant, all samplers in it
+    assert sorted(renders) == sorted(f"render {p} 32px {n}spp {variant}"
+                                     for p in ("diagonal_grid", "zoneplate") for n in (4, 16))
+    for key, rs in renders.items():
+        assert {r["sampler"] for r in rs} == {"sobol", "independent", "halton"}, key
+        assert len({r["timing_run"] for r in rs}) == 1, key
+        assert len({(r["host"], r["device"], r["jit_threads"]) for r in rs}) == 1, key
+        assert {r["jit_threads"] for r in rs} == {1}
+    # a job without a group (a point set: nothing timed) is its own
+    alone = [k for k, rs in by_group.items() if k.startswith("pointset")]
+    assert alone and all(len(by_group[k]) == 1 for k in alone)
+    assert len({r["timing_run"] for r in rows(cluster)}) == len(by_group)
+
+
+def test_the_report_says_times_are_compared_within_groups(cluster):
+    text = (cluster / "report.md").read_text()
+    assert "timing group" in text
+
+
+def test_groups_keep_their_jobs_together_in_a_seeded_order():
+    def job(name, group):
+        return runner.Job(name, "p", "mono", name, lambda v: [{}], timing_group=group)
+    jobs = [job("a", "g1"), job("b", "g2"), job("c", "g1"), job("d", None), job("e", "g2")]
+    groups = runner.timing_groups(jobs)
+    assert [(g.key, [j.id for j in g.jobs]) for g in groups] == [
+        ("g1", ["a", "c"]), ("g2", ["b", "e"]), ("d", ["d"])]
+    many = runner.Group("g", [job(str(i), "g") for i in range(12)])
+    order = [j.id for j in runner.group_order(many)]
+    assert sorted(order) == sorted(j.id for j in many.jobs)      # a permutation ...
+    assert order == [j.id for j in runner.group_order(many)]      # ... fixed by its seed
+    assert order != [j.id for j in many.jobs]                     # ... that shuffles
+    assert order != [j.id for j in runner.group_order(many, seed=2)]
+    # the first job differs between groups: no sampler always runs first
+    firsts = {runner.group_order(runner.Group(f"g{k}", many.jobs))[0].id for k in range(8)}
+    assert len(firsts) > 1
+
+
+def test_a_partly_finished_group_is_redone_whole(serial, tmp_path, variant, capfd):
+    import shutil
+    out = shutil.copytree(serial, tmp_path / "study")
+    group = [r for r in rows(out) if r["timing_group"].startswith("render zoneplate 32px 16")]
+    assert len(group) == 3
+    victim = group[0]["job"]
+    (out / "rows" / f"{victim}.json").unlink()
+    capfd.readouterr()
+    _run(study_args(out, variant))
+    captured = capfd.readouterr()
+    ran = int(re.search(r"(\d+) jobs run", captured.out).group(1))
+    assert ran == 3                          # the group's three jobs, not only the lost one
+    assert "redoing timing group 'render zoneplate 32px 16spp" in captured.err
+    again = [r for r in rows(out) if r["timing_group"] == group[0]["timing_group"]]
+    assert len({r["timing_run"] for r in again}) == 1
+    assert differences(scored(out), scored(serial)) == []
+
+
+def _workers(pid):
+    import psutil
+    return [p for p in psutil.Process(pid).children(recursive=True)
+            if "spawn_main" in " ".join(p.cmdline())]
+
+
+def test_killing_a_worker_mid_study_loses_and_duplicates_nothing(serial, tmp_path, variant):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "lowdisc",
+                             *study_args(out, variant, "--workers", "2", "--jit-threads", "1")],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    deadline = time.time() + 240
+    while not list((out / "rows").glob("*.json")) and proc.poll() is None:
+        assert time.time() < deadline, "the cluster study wrote no row in 240 s"
+        time.sleep(0.05)
+    workers = _workers(proc.pid)
+    assert len(workers) == 2 and proc.poll() is None
+    kept_before = len(list((out / "rows").glob("*.json")))
+    workers[0].send_signal(signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    assert kept_before < 18, "the kill came after the study had finished"
+    assert len(list((out / "rows").glob("*.json"))) == 18
+    keys = [(r["job"], r.get("seed")) for r in rows(out)]
+    assert len(keys) == len(set(keys)) == 18                  # every row exactly once
+    assert differences(scored(out), scored(serial)) == []
+    st = store.ResultStore(out)
+    assert all(st.check(p.stem) is None for p in (out / "rows").glob("*.json"))
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--workers", "0"], "--workers must be at least 1"),
+    (["--jit-threads", "0"], "--jit-threads must be at least 1"),
+    (["--scheduler", "localhost:8786"], "Dask scheduler address such as tcp://"),
+    (["--scheduler", "tcp://127.0.0.1:8786", "--workers", "2"], "give one of them"),
+    (["--scheduler", ""], "--scheduler needs a value"),
+])
+def test_bad_cluster_options_exit_2_in_one_line(tmp_path, capsys, variant, extra, needle):
+    assert cli.main(study_args(tmp_path / "s", variant, *extra)) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and len(err.splitlines()) == 1, err
+    assert not (tmp_path / "s" / "rows").exists() or not list((tmp_path / "s" / "rows").iterdir())
+
+
+def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys, variant, monkeypatch):
+    monkeypatch.setenv("LOWDISC_SCHEDULER", "tcp://127.0.0.1:9")     # nothing listens there
+    assert cli.main(study_args(tmp_path / "s", variant)) == 1
+    err = capsys.readouterr().err.strip()
+    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in err, err
+    assert len(err.splitlines()) == 1
+
+
+def test_a_worker_that_cannot_see_the_study_folder_says_so(tmp_path):
+    from lowdisc.study import distributed
+    group = runner.Group("g", [])
+    with pytest.raises(distributed.ClusterError, match="cannot see the study folder"):
+        distributed.run_group_task(group, {"mono": "x", "rgb": "y"}, None,
+                                   str(tmp_path / "elsewhere"))
