@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import families
+from . import backends, families
 from .families import (BaseTable, Family, OwnTable, PixelForm, Points, Property,  # noqa: F401
                        register)
 
@@ -62,14 +62,30 @@ def family(name: str):
 
 
 def points(name: str, n: int, dim: int = 2, scramble: str = "none", seed: int = 0,
-           **options) -> np.ndarray:
+           backend: str | None = None, **options) -> np.ndarray:
     """The first ``n`` points of sequence ``name`` in ``dim`` dimensions.
 
     Returns float64, shape (n, dim), every value in [0, 1). ``scramble`` is the family's
     randomisation (``"none"`` is the plain construction; see each module for the others);
     ``seed`` keys the randomisation. Extra ``options`` go to the family (e.g.
     ``generator=`` for ``lattice``, ``trinomial=`` for ``gfsr``).
+
+    ``backend``: ``"auto"`` (a Dr.Jit kernel where Dr.Jit works, else numpy), ``"numpy"``
+    or ``"drjit"``; None reads ``$LOWDISC_POINTS_BACKEND`` (default ``"auto"``). Every
+    backend gives the same array bit for bit (``backends`` says how). A family whose
+    record has ``host_points`` computes that part on the host whatever the backend (the
+    record says why: gfsr's recurrence).
     """
     from ..validation import check_int
+    kind = backends.resolve(backend)
     n, dim = check_int(n, "n", 0), check_int(dim, "dim", 1)
-    return family(name).points(n, dim, scramble, seed, **options)
+    rec = families.get(name)
+    if kind == "numpy" or not rec.kernel_points:
+        return rec.impl.points(n, dim, scramble, seed, **options)
+    count, columns = rec.impl.point_columns(n, dim, scramble, seed, **options)
+    return backends.kernel_points(columns, count, dim, seed, kind)
+
+
+def backend(requested: str | None = None) -> str:
+    """Where ``points(..., backend=requested)`` runs now: "numpy", "llvm" or "cuda"."""
+    return backends.resolve(requested)

@@ -131,7 +131,14 @@ class Family:
       dimension pair (a sampler warns about other counts);
     - ``properties``: its extra plugin properties;
     - ``own_table``: set when its kernels always read a table of their own;
-    - ``table_max_mb``: the default bound on the look-up table a sampler may build.
+    - ``table_max_mb``: the default bound on the look-up table a sampler may build;
+    - ``host_part``: what of ``points`` stays on the host under the Dr.Jit backend, and
+      why (gfsr: its recurrence), or None when all of it runs in the kernel.
+
+    ``kernel_points`` (derived) says whether ``sequences.points(..., backend="drjit")``
+    evaluates the family as a kernel: true when ``impl`` provides ``point_columns``
+    (``sequences.backends``); a family without it is computed by its numpy ``points``
+    under every backend.
     """
     name: str
     impl: Any
@@ -141,6 +148,11 @@ class Family:
     properties: tuple[Property, ...] = ()
     own_table: OwnTable | None = None
     table_max_mb: float = 256.0
+    host_part: str | None = None
+
+    @property
+    def kernel_points(self) -> bool:
+        return callable(getattr(self.impl, "point_columns", None))
 
     @property
     def scrambles(self) -> tuple[str, ...]:
@@ -256,6 +268,9 @@ register(Family(
         words=gfsr.kernel_table_words,
         fix="use scramble 'xor' or 'owen' (a per-pixel table) or fewer pixels or samples",
         release=gfsr.release_tables),
+    host_part="the recurrence: a GFSR word depends on the words before it, so points() "
+              "makes the word stream on the host (numpy doubling XORs) and the kernel "
+              "scrambles and converts it",
     # the unrandomised form reads one stream for the whole image (512 MiB at 512x512,
     # 256 spp), so its default bound is its stream limit
     table_max_mb=1024.0))

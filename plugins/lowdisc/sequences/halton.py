@@ -47,14 +47,12 @@ def base(dim: int) -> int:
     return int(radical_inverse.PRIMES[dim])
 
 
-def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
-           start: int = 0) -> np.ndarray:
-    """Points ``start`` .. ``start + n - 1`` in ``dim`` dimensions, float64 in [0, 1).
-
-    Scrambled points use every digit position of a 32-bit index (the randomised words
-    depend on the digit count, see ``radical_inverse``), so a point does not change with
-    ``n`` or ``start``: ``points(n)`` is a prefix of ``points(n + k)``.
-    """
+def point_columns(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+                  start: int = 0):
+    """``(n, columns)``: the arguments of ``points`` validated, and ``columns(i, seed)``,
+    the ``dim`` word columns of points ``start + i`` (numpy or Dr.Jit word arrays; seed an
+    int or a word of the same kind): the code ``points`` runs on numpy and the Dr.Jit
+    backend (``sequences.backends``) as a kernel."""
     _check_scramble(scramble)
     if not validation.is_int(dim) or not 1 <= dim <= MAX_DIM:
         raise ValueError(f"dim must be an integer in 1..{MAX_DIM}, got {dim!r}")
@@ -63,12 +61,37 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
     n, start = validation.check_int(n, "n", 0), validation.check_int(start, "start", 0)
     if start + n > MAX_INDEX + 1:
         raise ValueError(f"need start + n <= 2^32; got n={n!r}, start={start!r}")
-    index = np.arange(start, start + n, dtype=np.uint64).astype(np.uint32)
+    dim = int(dim)
+    # unscrambled words need only the digits of the largest index (the same words)
+    top = max(0, start + n - 1)
+
+    def columns(i, seed):
+        index = i + start if start else i
+        out = []
+        for d in range(dim):
+            b = base(d)
+            digits = (radical_inverse.digit_count(b, top) if scramble == "none"
+                      else radical_inverse.digit_count(b))
+            key = hashing.hash_words(seed, d, _TAG_DIM)
+            out.append(radical_inverse.scrambled_radical_inverse_words(
+                index, b, scramble, key, digits))
+        return out
+    return n, columns
+
+
+def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+           start: int = 0) -> np.ndarray:
+    """Points ``start`` .. ``start + n - 1`` in ``dim`` dimensions, float64 in [0, 1).
+
+    Scrambled points use every digit position of a 32-bit index (the randomised words
+    depend on the digit count, see ``radical_inverse``), so a point does not change with
+    ``n`` or ``start``: ``points(n)`` is a prefix of ``points(n + k)``.
+    """
+    n, columns = point_columns(n, dim, scramble, seed, start=start)
+    index = np.arange(n, dtype=np.uint64).astype(np.uint32)
     out = np.empty((n, dim), dtype=np.uint32)
-    for d in range(dim):
-        key = hashing.hash_words(int(seed), d, _TAG_DIM)
-        out[:, d] = radical_inverse.scrambled_radical_inverse_words(
-            index, base(d), scramble, key)
+    for d, col in enumerate(columns(index, int(seed))):
+        out[:, d] = col
     return arrays.to_float64(out)
 
 

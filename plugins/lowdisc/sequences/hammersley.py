@@ -87,20 +87,33 @@ def _coordinate(index, n: int, d: int, scramble: str, seed):
         digits=radical_inverse.digit_count(base, n - 1))
 
 
-def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0) -> np.ndarray:
-    """The ``n``-point Hammersley set in ``dim`` dimensions, float64 in [0, 1)."""
+def point_columns(n: int, dim: int = 2, scramble: str = "none", seed: int = 0):
+    """``(n, columns)``: the arguments of ``points`` validated, and ``columns(i, seed)``,
+    the ``dim`` word columns of points i (numpy or Dr.Jit word arrays; seed an int or a
+    word of the same kind): the code ``points`` runs on numpy and the Dr.Jit backend
+    (``sequences.backends``) as a kernel."""
     _check_scramble(scramble)
     if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)) or not 1 <= dim <= MAX_DIM:
         raise ValueError(f"dim must be an integer in 1..{MAX_DIM}, got {dim!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise ValueError(f"seed must be an integer, got {seed!r}")
+    n = 0 if (hashing.is_int(n) and n == 0) else _check_n(n)
+    dim = int(dim)
+
+    def columns(index, seed):
+        return [_coordinate(index, n, d, scramble, seed) for d in range(dim)]
+    return n, columns
+
+
+def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0) -> np.ndarray:
+    """The ``n``-point Hammersley set in ``dim`` dimensions, float64 in [0, 1)."""
+    n, columns = point_columns(n, dim, scramble, seed)
     if n == 0:
         return np.empty((0, dim))
-    n = _check_n(n)
     index = np.arange(n, dtype=np.uint64).astype(np.uint32)
     out = np.empty((n, dim), dtype=np.uint32)
-    for d in range(dim):
-        out[:, d] = _coordinate(index, n, d, scramble, int(seed))
+    for d, col in enumerate(columns(index, int(seed))):
+        out[:, d] = col
     return arrays.to_float64(out)
 
 

@@ -144,9 +144,12 @@ def gray(index):
     return index ^ (index >> 1)
 
 
-def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
-           shuffle: bool = False, order: str = "natural", start: int = 0) -> np.ndarray:
-    """The first ``n`` points (from ``start``) in ``dim`` dimensions, float64 in [0, 1)."""
+def point_columns(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+                  shuffle: bool = False, order: str = "natural", start: int = 0):
+    """``(n, columns)``: the arguments of ``points`` validated, and ``columns(i, seed)``,
+    the ``dim`` word columns of points ``start + i`` (i a numpy or Dr.Jit word array, seed
+    an int or a word of the same kind): what ``sequences.backends`` evaluates as a kernel.
+    Kernels unroll only the conditional XORs that indices below start + n need."""
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
     if order not in ("natural", "gray"):
@@ -157,19 +160,37 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
     if not validation.is_int(start) or not 0 <= start <= hashing.MAX_COUNT - n:
         raise ValueError(f"start must be an integer in 0..2^32 - n (n = {n}: the points are "
                          f"indexed by one word), got {start!r}")
-    if order == "natural" and not shuffle:
-        cols = block_columns(n, range(dim), start)
-    else:
-        idx = np.arange(start, start + n, dtype=np.uint64).astype(np.uint32)
+    n, dim, start = int(n), int(dim), int(start)
+    # gray(i) has the bit length of i; a shuffled index may be any word
+    bits = BITS if shuffle else index_bits(start + n)
+
+    def columns(i, seed):
+        idx = i + start if start else i
         if order == "gray":
             idx = gray(idx)
         if shuffle:
             idx = shuffle_index(idx, seed)
-        cols = [words(idx, d) for d in range(dim)]
+        return [scramble_words(words(idx, d, bits), d, scramble, seed) for d in range(dim)]
+    return n, columns
+
+
+def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+           shuffle: bool = False, order: str = "natural", start: int = 0) -> np.ndarray:
+    """The first ``n`` points (from ``start``) in ``dim`` dimensions, float64 in [0, 1).
+
+    Sequential (natural order, no shuffle) blocks take numpy's fast route to the words
+    (``block_columns``: one XOR of a block per bit); everything else evaluates
+    ``point_columns``, the code the Dr.Jit backend runs as a kernel.
+    """
+    n, columns = point_columns(n, dim, scramble, seed, shuffle=shuffle, order=order,
+                               start=start)
+    if order == "natural" and not shuffle:
+        cols = [scramble_words(col, d, scramble, seed)
+                for d, col in enumerate(block_columns(n, range(dim), start))]
+    else:
+        cols = columns(np.arange(n, dtype=np.uint64).astype(np.uint32), seed)
     out = np.empty((n, dim), dtype=np.float64)
     for d, col in enumerate(cols):
-        if scramble != "none":
-            col = scramble_words(col, d, scramble, seed)
         # straight into the float64 result: one pass, no intermediate (n, dim) copy
         np.multiply(col, 2.0 ** -32, out=out[:, d], casting="unsafe")
     return out
