@@ -254,6 +254,33 @@ def scramble_words(x, dim: int, scramble: str, seed):
     return hashing.scramble_base2(x, scramble, hashing.hash_words(seed, dim, 0x6F5F))
 
 
+def point_columns(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+                  trinomial=DEFAULT_TRINOMIAL, delay=None, start: int = 0):
+    """``(n, columns)`` for the Dr.Jit backend of ``points`` (``sequences.backends``).
+
+    Only part of it is a kernel: a GFSR word depends on the words before it, so the word
+    stream is made here, on the host, by ``words`` (numpy XORs of whole blocks, memory
+    bound); ``columns(i, seed)`` gathers the words of points i from a device copy of it
+    and applies the scramble, which is the same code as ``points``' (the family record's
+    ``host_part`` says so). The stream is indexed by one word: n dim <= 2^32.
+    """
+    if scramble not in SCRAMBLES:
+        raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+    dim = validation.check_int(dim, "dim", 1)
+    n, start = validation.check_int(n, "n", 0), validation.check_int(start, "start", 0)
+    if n * dim > 1 << 32:
+        raise ValueError(f"n * dim must be at most 2^32 for gfsr points (the kernel indexes "
+                         f"the word stream by one word), got n={n}, dim={dim}")
+    stream = words(int(n) * dim, int(start) * dim, trinomial=trinomial, delay=delay)
+    uploaded: dict = {}   # one device copy of the stream for every chunk and column
+
+    def columns(i, seed):
+        first = i * dim if dim > 1 else i
+        return [scramble_words(arrays.gather(stream, first + c if c else first, uploaded),
+                               c, scramble, seed) for c in range(dim)]
+    return n, columns
+
+
 def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
            trinomial=DEFAULT_TRINOMIAL, delay=None, start: int = 0) -> np.ndarray:
     """Points start .. start+n-1 in ``dim`` dimensions, float64 in [0, 1).
@@ -261,6 +288,8 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
     Point i takes ``dim`` consecutive words, (u_{i dim}, ..., u_{i dim + dim - 1}), as
     Doi et al. use the sequence. ``scramble``: ``"none"``; ``"xor"``, a random digital
     shift per coordinate; ``"owen"``, hash-based nested uniform scrambling per coordinate.
+    The Dr.Jit backend makes the same word stream here and scrambles it in a kernel
+    (``point_columns``).
     """
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")

@@ -57,43 +57,78 @@ def grid_shape(n: int, warn: bool = True) -> tuple[int, int]:
 
 def cell_words(cell, cells: int, jitter):
     """Words of a point placed by the word ``jitter`` inside cell ``cell`` of ``cells``
-    equal cells of [0, 1) (numpy arrays; cell < cells <= 2^30)."""
+    equal cells of [0, 1) (numpy or Dr.Jit word arrays; cell < cells <= 2^30); the
+    intermediates take 64 bits (numpy uint64, Dr.Jit UInt64)."""
+    k = int(cells)
+    if arrays.is_jit(cell):
+        import drjit as dr
+        wide = dr.uint64_array_t(type(cell))
+        c = wide(cell)
+        lo = ((c << 32) + (k - 1)) // k
+        hi = (((c + 1) << 32) + (k - 1)) // k
+        offset = (wide(jitter) * (hi - lo)) >> 32
+        return type(cell)(lo + offset)
     c = arrays.u32(cell).astype(np.uint64)
-    k = np.uint64(cells)
+    k = np.uint64(k)
     lo = ((c << np.uint64(32)) + k - np.uint64(1)) // k
     hi = (((c + np.uint64(1)) << np.uint64(32)) + k - np.uint64(1)) // k
     offset = (arrays.u32(jitter).astype(np.uint64) * (hi - lo)) >> np.uint64(32)
     return (lo + offset).astype(np.uint32)
 
 
-def _jitter(seed: int, index: np.ndarray, coordinate: int):
+def _jitter(seed, index, coordinate: int):
     return hashing.hash_combine(hashing.hash_words(seed, _JITTER_TAG, index),
-                                hashing.word(coordinate))
+                                hashing.word(coordinate, like=index))
+
+
+def _check_seed(seed) -> None:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"seed must be an integer (used modulo 2^32), got {seed!r}")
+
+
+def point_columns(n: int, dim: int = 2, scramble: str = "none", seed: int = 0):
+    """``(N, columns)``: the arguments of ``points`` validated, and ``columns(s, seed)``,
+    the ``dim`` word columns of the points of cells s (numpy or Dr.Jit word arrays; seed
+    an int or a word of the same kind). No stratum depends on another (each point is a
+    hash of its own cell index), so this is the code ``points`` runs on numpy and the
+    Dr.Jit backend (``sequences.backends``) as a kernel; the padding permutations walk
+    their cycles in a symbolic loop there."""
+    if scramble not in SCRAMBLES:
+        raise ValueError(f"scramble must be 'none' for jittered sampling (the jitter is "
+                         f"already random; change seed instead), got {scramble!r}")
+    dim = validation.check_int(dim, "dim", 1)
+    _check_seed(seed)
+    dim = int(dim)
+    rows, cols = grid_shape(n, warn=dim >= 2)
+    n = rows * cols
+
+    def columns(index, seed):
+        out = [None] * dim
+        for p in range((dim + 1) // 2):
+            if p == 0:
+                cell = index
+            else:
+                order = hashing.hash_words(seed, _ORDER_TAG, p)
+                if not arrays.is_jit(order):
+                    order = np.broadcast_to(order, index.shape)
+                cell = hashing.permute_index(index, n, order)
+            d = 2 * p
+            if d + 1 < dim:
+                out[d] = cell_words(cell % cols, cols, _jitter(seed, index, d))
+                out[d + 1] = cell_words(cell // cols, rows, _jitter(seed, index, d + 1))
+            else:
+                out[d] = cell_words(cell, n, _jitter(seed, index, d))
+        return out
+    return n, columns
 
 
 def words(n: int, dim: int = 2, seed: int = 0) -> np.ndarray:
     """The N jittered points as words, numpy uint32, shape (N, dim) (see module doc)."""
-    dim = validation.check_int(dim, "dim", 1)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise ValueError(f"seed must be an integer (used modulo 2^32), got {seed!r}")
-    dim = int(dim)
-    rows, cols = grid_shape(n, warn=dim >= 2)
-    n = rows * cols
+    n, columns = point_columns(n, dim, "none", seed)
     index = np.arange(n, dtype=np.uint32)
-    out = np.empty((n, dim), dtype=np.uint32)
-    for p in range((dim + 1) // 2):
-        if p == 0:
-            cell = index
-        else:
-            order = np.broadcast_to(hashing.hash_words(seed, _ORDER_TAG, p), index.shape)
-            cell = hashing.permute_index(index, n, order)
-        d = 2 * p
-        if d + 1 < dim:
-            out[:, d] = cell_words(cell % np.uint32(cols), cols, _jitter(seed, index, d))
-            out[:, d + 1] = cell_words(cell // np.uint32(cols), rows,
-                                       _jitter(seed, index, d + 1))
-        else:
-            out[:, d] = cell_words(cell, n, _jitter(seed, index, d))
+    out = np.empty((n, int(dim)), dtype=np.uint32)
+    for d, col in enumerate(columns(index, seed)):
+        out[:, d] = col
     return out
 
 

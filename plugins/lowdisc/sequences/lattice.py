@@ -241,8 +241,8 @@ def korobov_multipliers(n: int, generator: int, dim: int) -> list[int]:
     return [pow(int(generator), d, n) for d in range(dim)]
 
 
-def words(n: int, dim: int = 2, generator=None, criterion: str = "mindist") -> np.ndarray:
-    """Unrotated words of the N-point lattice, numpy uint32, shape (N, dim)."""
+def _multipliers(n: int, dim, generator, criterion) -> list[int]:
+    """The validated Korobov multipliers of ``words`` and ``point_columns``."""
     n = _check_n(n)
     dim = validation.check_int(dim, "dim", 1)
     g = resolve_generator(n, generator, criterion)
@@ -254,7 +254,13 @@ def words(n: int, dim: int = 2, generator=None, criterion: str = "mindist") -> n
         e = next(e for e in range(len(a)) if a[e] in a[:e])
         warnings.warn(f"lattice: with N = {n} and g = {g}, Korobov coordinate {e} repeats "
                       f"coordinate {a.index(a[e])} (g^{e} = g^{a.index(a[e])} mod N); "
-                      f"use dim <= {e} or another generator", stacklevel=3)
+                      f"use dim <= {e} or another generator", stacklevel=4)
+    return a
+
+
+def words(n: int, dim: int = 2, generator=None, criterion: str = "mindist") -> np.ndarray:
+    """Unrotated words of the N-point lattice, numpy uint32, shape (N, dim)."""
+    a = _multipliers(n, dim, generator, criterion)
     k = np.arange(n, dtype=np.uint32)
     return np.stack([coordinate_words(k, ad, n) for ad in a], axis=1)
 
@@ -262,6 +268,23 @@ def words(n: int, dim: int = 2, generator=None, criterion: str = "mindist") -> n
 def rotation_word(seed, dim: int):
     """The Cranley-Patterson shift (a word) of coordinate ``dim`` under ``seed``."""
     return hashing.hash_words(seed, dim, _SHIFT_TAG)
+
+
+def point_columns(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+                  generator=None, criterion: str = "mindist"):
+    """``(n, columns)``: the arguments of ``points`` validated, and ``columns(k, seed)``,
+    the ``dim`` word columns of lattice points k (numpy or Dr.Jit word arrays; seed an int
+    or a word of the same kind): the code ``points`` runs on numpy and the Dr.Jit backend
+    (``sequences.backends``) as a kernel (48-bit intermediates in Dr.Jit UInt64)."""
+    _check_scramble(scramble)
+    a = _multipliers(n, dim, generator, criterion)
+
+    def columns(k, seed):
+        cols = [coordinate_words(k, ad, n) for ad in a]
+        if scramble == "shift":
+            cols = [w + rotation_word(seed, d) for d, w in enumerate(cols)]
+        return cols
+    return int(n), columns
 
 
 def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
@@ -272,12 +295,10 @@ def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
     Cranley-Patterson rotation keyed by ``seed``, one word per coordinate). ``generator``
     is g (1 <= g < N, coprime with N); None picks ``best_generator(N, criterion)``.
     """
-    _check_scramble(scramble)
-    w = words(n, dim, generator, criterion)
-    if scramble == "shift":
-        for d in range(w.shape[1]):
-            w[:, d] = w[:, d] + rotation_word(seed, d)
-    return arrays.to_float64(w)
+    n, columns = point_columns(n, dim, scramble, seed, generator=generator,
+                               criterion=criterion)
+    k = np.arange(n, dtype=np.uint32)
+    return arrays.to_float64(np.stack(columns(k, seed), axis=1))
 
 
 # The padding permutation of point sets lives in hashing (permute_index): a nested shuffle
