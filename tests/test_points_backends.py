@@ -1,0 +1,200 @@
+"""``sequences.points`` on its two backends: the Dr.Jit kernel form gives the numpy form's
+array bit for bit, for every registered family, scramble, size and dimension; ``auto``
+picks the kernel where Dr.Jit works and numpy where it does not; bad choices fail with a
+message naming the parameter and the allowed values. (Speed is experiments/bench_points.py's.)
+"""
+
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+from lowdisc import sequences, tracing
+from lowdisc.sequences import backends
+
+CASES = [(name, scramble) for name in sequences.NAMES
+         for scramble in sequences.record(name).scrambles]
+SIZES = (1, 5, 64, 1000)
+DIMS = (1, 2, 3)
+
+
+def _points(name, n, dim, scramble, seed, backend, **options):
+    with warnings.catch_warnings():
+        # jittered's thin grids (prime n), lattice's repeated Korobov coordinates
+        warnings.simplefilter("ignore")
+        return sequences.points(name, n, dim, scramble=scramble, seed=seed, backend=backend,
+                                **options)
+
+
+def _same(a, b):
+    return a.dtype == b.dtype == np.float64 and a.shape == b.shape and np.array_equal(a, b)
+
+
+@pytest.fixture
+def kernels():
+    """Count the kernel evaluations of points(); skip where Dr.Jit cannot run kernels."""
+    if backends.jit_kind() is None:
+        pytest.skip("no working Dr.Jit JIT backend here")
+    calls = []
+    real = backends.kernel_points
+
+    def spy(*args, **kwargs):
+        calls.append(args[1:3])
+        return real(*args, **kwargs)
+    backends.kernel_points = spy
+    yield calls
+    backends.kernel_points = real
+
+
+@pytest.mark.parametrize("name,scramble", CASES)
+def test_kernel_equals_numpy(name, scramble, kernels):
+    for n in SIZES:
+        for dim in DIMS:
+            seed = 11 * n + dim
+            want = _points(name, n, dim, scramble, seed, "numpy")
+            got = _points(name, n, dim, scramble, seed, "drjit")
+            assert _same(got, want), (name, scramble, n, dim)
+            assert np.all((got >= 0) & (got < 1))
+    # every family in the registry runs as a kernel (gfsr with its stream from the host)
+    assert len(kernels) == len(SIZES) * len(DIMS)
+
+
+@pytest.mark.parametrize("name,options", [
+    ("sobol", {"shuffle": True}), ("sobol", {"order": "gray", "start": 1000}),
+    ("sobol", {"start": 3}), ("halton", {"start": 12345}),
+    ("gfsr", {"start": 77, "trinomial": (250, 103)}), ("lattice", {"generator": 7}),
+    ("lattice", {"criterion": "discrepancy"})])
+def test_kernel_equals_numpy_with_options(name, options, kernels):
+    scramble = sequences.record(name).scrambles[-1]
+    for n, dim in ((1, 2), (1000, 3)):
+        if name == "lattice" and n == 1:
+            continue   # N = 1 has no generator to choose
+        want = _points(name, n, dim, scramble, 5, "numpy", **options)
+        assert _same(_points(name, n, dim, scramble, 5, "drjit", **options), want)
+    assert kernels
+
+
+def test_large_and_chunked(kernels, monkeypatch):
+    # one kernel for 2^20 + 3 points, then many chunks of a few points (the last short)
+    n = (1 << 20) + 3
+    want = _points("sobol", n, 2, "owen", 9, "numpy")
+    assert _same(_points("sobol", n, 2, "owen", 9, "drjit"), want)
+    monkeypatch.setattr(backends, "KERNEL_VALUES", 64)
+    for name, scramble in (("sobol", "owen"), ("halton", "affine"), ("gfsr", "xor"),
+                           ("jittered", "none"), ("lattice", "shift")):
+        want = _points(name, 1000, 3, scramble, 4, "numpy")
+        assert _same(_points(name, 1000, 3, scramble, 4, "drjit"), want), name
+
+
+def test_different_seeds_differ_on_the_kernel(kernels):
+    # the seed reaches the kernel as an argument: it must still change the points
+    a = _points("sobol", 256, 2, "owen", 1, "drjit")
+    b = _points("sobol", 256, 2, "owen", 2, "drjit")
+    assert not np.array_equal(a, b)
+    assert _same(b, _points("sobol", 256, 2, "owen", 2, "numpy"))
+
+
+def test_auto_picks_the_kernel_and_env_overrides(kernels, monkeypatch):
+    monkeypatch.delenv(backends.ENV_VAR, raising=False)
+    sequences.points("halton", 10, 2, scramble="owen")
+    sequences.points("halton", 10, 2, scramble="owen", backend="auto")
+    assert len(kernels) == 2
+    assert sequences.backend() == backends.jit_kind() in ("llvm", "cuda")
+    monkeypatch.setenv(backends.ENV_VAR, "numpy")
+    sequences.points("halton", 10, 2, scramble="owen")
+    assert len(kernels) == 2
+    assert sequences.backend() == "numpy"
+    sequences.points("halton", 10, 2, scramble="owen", backend="drjit")   # explicit wins
+    assert len(kernels) == 3
+
+
+def test_numpy_fallback_without_drjit(monkeypatch):
+    want = sequences.points("sobol", 100, 2, scramble="owen", seed=3, backend="numpy")
+    backends._probe.cache_clear()
+    monkeypatch.setitem(sys.modules, "drjit", None)   # import drjit now fails
+    try:
+        assert backends.jit_kind() is None
+        assert sequences.backend("auto") == "numpy"
+        called = []
+        monkeypatch.setattr(backends, "kernel_points", lambda *a, **k: called.append(a))
+        got = sequences.points("sobol", 100, 2, scramble="owen", seed=3)
+        assert not called and _same(got, want)
+        with pytest.raises(RuntimeError, match="backend 'drjit'"):
+            sequences.points("sobol", 100, 2, scramble="owen", seed=3, backend="drjit")
+    finally:
+        monkeypatch.undo()
+        backends._probe.cache_clear()
+
+
+@pytest.mark.parametrize("bad", ["gpu", "", "NUMPY", 1, True])
+def test_bad_backend_is_refused(bad):
+    with pytest.raises(ValueError, match=r"backend must be one of 'auto', 'numpy', 'drjit'"):
+        sequences.points("sobol", 4, 2, backend=bad)
+
+
+def test_bad_environment_is_refused(monkeypatch):
+    monkeypatch.setenv(backends.ENV_VAR, "fast")
+    with pytest.raises(ValueError, match=r"\$LOWDISC_POINTS_BACKEND must be one of"):
+        sequences.points("sobol", 4, 2)
+
+
+def test_registry_says_what_runs_where():
+    for name in sequences.NAMES:
+        rec = sequences.record(name)
+        assert rec.kernel_points, name
+        assert (rec.host_part is not None) == (name == "gfsr"), name
+
+
+def test_kernels_are_traced_inside_the_render_guard(kernels, monkeypatch):
+    seen = []
+    real = sequences.family("halton").point_columns
+
+    def watched(*args, **kwargs):
+        n, columns = real(*args, **kwargs)
+
+        def cols(index, seed):
+            seen.append(tracing.guarded())
+            return columns(index, seed)
+        return n, cols
+    monkeypatch.setattr(sequences.family("halton"), "point_columns", watched)
+    _points("halton", 50, 2, "affine", 1, "drjit")
+    assert seen == [True] and not tracing.guarded()
+
+
+def test_import_needs_neither_drjit_nor_a_variant():
+    code = ("import sys, lowdisc.sequences as s; s.points('sobol', 8, 2, backend='numpy'); "
+            "print('drjit' in sys.modules, 'mitsuba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.split() == ["False", "False"]
+
+
+def test_beside_a_mitsuba_render(kernels):
+    # the kernel form uses drjit.llvm types directly: it must leave the variant alone and
+    # leave a render in the same process unchanged
+    from conftest import use_variant
+    use_variant("llvm_ad_rgb")
+    import gc
+
+    import mitsuba as mi
+    variant = mi.variant()
+
+    def render():
+        spec = mi.cornell_box()
+        spec["sensor"]["film"]["width"] = spec["sensor"]["film"]["height"] = 16
+        scene = mi.load_dict(spec)
+        with tracing.render_guard():
+            image = np.array(mi.render(scene, spp=4, seed=1))
+        del scene
+        gc.collect()
+        return image
+    before = render()
+    got = _points("sobol", 4096, 2, "owen", 1, "drjit")
+    assert mi.variant() == variant
+    assert _same(got, _points("sobol", 4096, 2, "owen", 1, "numpy"))
+    after = render()
+    # the same image (up to the order of the film's parallel float additions)
+    assert after.shape == before.shape and np.all(np.isfinite(after))
+    np.testing.assert_allclose(after, before, rtol=1e-5, atol=1e-7)
