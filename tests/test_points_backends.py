@@ -98,12 +98,16 @@ def test_different_seeds_differ_on_the_kernel(kernels):
 
 def test_auto_picks_the_kernel_and_env_overrides(kernels, monkeypatch):
     monkeypatch.delenv(backends.ENV_VAR, raising=False)
-    sequences.points("halton", 10, 2, scramble="owen")
-    sequences.points("halton", 10, 2, scramble="owen", backend="auto")
+    big = backends.AUTO_MIN_VALUES // 2          # 2D: exactly the threshold
+    sequences.points("halton", big, 2, scramble="owen")
+    sequences.points("halton", big, 2, scramble="owen", backend="auto")
     assert len(kernels) == 2
     assert sequences.backend() == backends.jit_kind() in ("llvm", "cuda")
+    # below the threshold auto stays on numpy (a launch would cost more than numpy)
+    sequences.points("halton", big - 1, 2, scramble="owen")
+    assert len(kernels) == 2 and sequences.backend(values=2 * big - 2) == "numpy"
     monkeypatch.setenv(backends.ENV_VAR, "numpy")
-    sequences.points("halton", 10, 2, scramble="owen")
+    sequences.points("halton", big, 2, scramble="owen")
     assert len(kernels) == 2
     assert sequences.backend() == "numpy"
     sequences.points("halton", 10, 2, scramble="owen", backend="drjit")   # explicit wins
@@ -112,6 +116,9 @@ def test_auto_picks_the_kernel_and_env_overrides(kernels, monkeypatch):
 
 def test_numpy_fallback_without_drjit(monkeypatch):
     want = sequences.points("sobol", 100, 2, scramble="owen", seed=3, backend="numpy")
+    big = backends.AUTO_MIN_VALUES
+    kernel = (sequences.points("sobol", big, 2, scramble="owen", seed=3, backend="drjit")
+              if backends.jit_kind() else None)
     backends._probe.cache_clear()
     monkeypatch.setitem(sys.modules, "drjit", None)   # import drjit now fails
     try:
@@ -119,8 +126,12 @@ def test_numpy_fallback_without_drjit(monkeypatch):
         assert sequences.backend("auto") == "numpy"
         called = []
         monkeypatch.setattr(backends, "kernel_points", lambda *a, **k: called.append(a))
-        got = sequences.points("sobol", 100, 2, scramble="owen", seed=3)
-        assert not called and _same(got, want)
+        got = sequences.points("sobol", big, 2, scramble="owen", seed=3)
+        assert not called
+        assert _same(got, sequences.points("sobol", big, 2, scramble="owen", seed=3,
+                                           backend="numpy"))
+        assert kernel is None or _same(got, kernel)   # what the kernel gave before
+        assert _same(sequences.points("sobol", 100, 2, scramble="owen", seed=3), want)
         with pytest.raises(RuntimeError, match="backend 'drjit'"):
             sequences.points("sobol", 100, 2, scramble="owen", seed=3, backend="drjit")
     finally:

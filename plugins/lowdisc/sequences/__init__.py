@@ -70,15 +70,17 @@ def points(name: str, n: int, dim: int = 2, scramble: str = "none", seed: int = 
     ``seed`` keys the randomisation. Extra ``options`` go to the family (e.g.
     ``generator=`` for ``lattice``, ``trinomial=`` for ``gfsr``).
 
-    ``backend``: ``"auto"`` (a Dr.Jit kernel where Dr.Jit works, else numpy), ``"numpy"``
-    or ``"drjit"``; None reads ``$LOWDISC_POINTS_BACKEND`` (default ``"auto"``). Every
+    ``backend``: ``"auto"`` (a Dr.Jit kernel where Dr.Jit works and n x dim is at least
+    ``backends.AUTO_MIN_VALUES``, else numpy), ``"numpy"`` or ``"drjit"``; None reads
+    ``$LOWDISC_POINTS_BACKEND`` (default ``"auto"``). Every
     backend gives the same array bit for bit (``backends`` says how). A family whose
     record has ``host_points`` computes that part on the host whatever the backend (the
     record says why: gfsr's recurrence).
     """
     from ..validation import check_int
-    kind = backends.resolve(backend)
+    backends.check_backend(backend)
     n, dim = check_int(n, "n", 0), check_int(dim, "dim", 1)
+    kind = backends.resolve(backend, n * dim)
     rec = families.get(name)
     if kind == "numpy" or not rec.kernel_points:
         return rec.impl.points(n, dim, scramble, seed, **options)
@@ -86,6 +88,7 @@ def points(name: str, n: int, dim: int = 2, scramble: str = "none", seed: int = 
     return backends.kernel_points(columns, count, dim, seed, kind)
 
 
-def backend(requested: str | None = None) -> str:
-    """Where ``points(..., backend=requested)`` runs now: "numpy", "llvm" or "cuda"."""
-    return backends.resolve(requested)
+def backend(requested: str | None = None, values: int | None = None) -> str:
+    """Where ``points(..., backend=requested)`` of ``values`` values (n x dim; None: a
+    large request) runs now: "numpy", "llvm" or "cuda"."""
+    return backends.resolve(requested, values)

@@ -18,8 +18,12 @@ else ``"auto"``):
 - ``"numpy"``: always the host form.
 - ``"drjit"``: the kernel form, on CUDA when Mitsuba's active variant is a cuda one, else
   on LLVM (CUDA if LLVM is missing); an error when neither works.
-- ``"auto"``: ``"drjit"`` when ``drjit`` imports and one of its JIT backends works (LLVM at
-  the version lowdisc requires, ``variants.MIN_LLVM``, or CUDA), else ``"numpy"``.
+- ``"auto"``: ``"drjit"`` when ``drjit`` imports, one of its JIT backends works (LLVM at
+  the version lowdisc requires, ``variants.MIN_LLVM``, or CUDA) and the request has at
+  least ``AUTO_MIN_VALUES`` values (n x dim), else ``"numpy"``. Small sets stay on numpy
+  because there a kernel launch (about 0.3 ms) or a first compilation (0.1-1 s; lattice,
+  Hammersley and jittered compile per n) costs more than numpy's whole computation; the
+  results are the same either way.
 
 Nothing here imports drjit before a kernel is asked for, and nothing sets a Mitsuba
 variant: the kernels use ``drjit.llvm`` (or ``drjit.cuda``) types directly, so they run
@@ -43,6 +47,7 @@ import numpy as np
 BACKENDS = ("auto", "numpy", "drjit")
 ENV_VAR = "LOWDISC_POINTS_BACKEND"
 KERNEL_VALUES = 1 << 25   # values per kernel: 256 MiB of float64 on the device
+AUTO_MIN_VALUES = 1 << 16  # below, "auto" stays on numpy (bench_points: break-even ~2^14)
 
 
 def check_backend(backend) -> str:
@@ -98,10 +103,13 @@ def jit_kind() -> str | None:
     return next((kind for kind in order if _probe(kind)), None)
 
 
-def resolve(backend=None) -> str:
-    """The backend ``points`` uses for ``backend``: "numpy", "llvm" or "cuda"."""
+def resolve(backend=None, values: int | None = None) -> str:
+    """The backend ``points`` uses for ``backend`` and a request of ``values`` values
+    (n x dim; None: a large one): "numpy", "llvm" or "cuda"."""
     backend = check_backend(backend)
     if backend == "numpy":
+        return "numpy"
+    if backend == "auto" and values is not None and values < AUTO_MIN_VALUES:
         return "numpy"
     kind = jit_kind()
     if kind is None:
