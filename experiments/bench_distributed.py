@@ -1,0 +1,120 @@
+"""What a Dask LocalCluster buys the study on one machine, measured side by side.
+
+Runs one study configuration (the quick study by default; any ``lowdisc study`` options
+after ``--``) several ways, each from an empty study folder, in one run on this machine,
+and reports wall times and their ratios:
+
+- ``serial-1``: in-process, one Dr.Jit thread (``--jit-threads 1``);
+- ``cluster-2x1``: a LocalCluster of 2 worker processes, one Dr.Jit thread each
+  (``--workers 2 --jit-threads 1``);
+- ``serial-all``: in-process with Dr.Jit's default, every core (the default study);
+- ``cluster-2xall``: 2 workers with every core each (``--jit-threads <cores>``): the
+  oversubscription that one worker per machine avoids.
+
+A first, untimed run fills Dr.Jit's kernel cache, so that no configuration pays the
+compilation for the others. With ``--rounds R`` the configurations run R times in a
+rotated order and the median is reported. Every run's scores (RMSE, discrepancy) are
+checked equal to the first's: where a job ran does not change what it measured.
+
+    .venv/bin/python experiments/bench_distributed.py [--rounds R] [--out DIR] [-- study options]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _bench import cores, cpu_name  # noqa: E402
+
+TIMING = re.compile(r"time|warmup|compile|^timing_run$|^host$|^device$|^jit_threads$")
+
+
+def configurations() -> dict[str, list[str]]:
+    n = str(cores())
+    return {"serial-1": ["--jit-threads", "1"],
+            "cluster-2x1": ["--workers", "2", "--jit-threads", "1"],
+            "serial-all": [],
+            "cluster-2xall": ["--workers", "2", "--jit-threads", n]}
+
+
+def run_study(out: Path, options: list[str]) -> float:
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "lowdisc", "study", "--out", str(out), "--quiet",
+                    *options], check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - start
+
+
+def scores(out: Path) -> dict:
+    rows = json.loads((out / "results.json").read_text())
+    return {(r["job"], r.get("seed")): {k: v for k, v in r.items() if not TIMING.search(k)}
+            for r in rows}
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--rounds", type=int, default=1)
+    p.add_argument("--out", default="results/bench_distributed")
+    p.add_argument("--only", help="comma-separated configurations (default: all)")
+    p.add_argument("study", nargs=argparse.REMAINDER, help="-- then lowdisc study options")
+    args = p.parse_args()
+    study = [a for a in args.study if a != "--"]
+    chosen = configurations()
+    if args.only:
+        chosen = {k: chosen[k] for k in args.only.split(",")}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(prefix="bench-distributed-"))
+    try:
+        warm = run_study(scratch / "warm-up", study)
+        print(f"warm-up (fills the kernel cache): {warm:.1f} s", flush=True)
+        reference = scores(scratch / "warm-up")
+        times: dict[str, list[float]] = {k: [] for k in chosen}
+        names = list(chosen)
+        for r in range(args.rounds):
+            for name in names[r % len(names):] + names[:r % len(names)]:
+                folder = scratch / f"{name}-{r}"
+                t = run_study(folder, study + chosen[name])
+                if scores(folder) != reference:
+                    raise SystemExit(f"{name}: its scores differ from the warm-up run's")
+                shutil.rmtree(folder)
+                times[name].append(t)
+                print(f"round {r + 1}: {name}: {t:.1f} s", flush=True)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    base = med.get("serial-1")
+    lines = [f"# The study on a LocalCluster against in-process",
+             "",
+             f"Machine: {cpu_name()}, {cores()} cores; study options: "
+             f"`{' '.join(study) or '(the quick study)'}`; median of {args.rounds} "
+             f"round(s), each configuration from an empty study folder, after a warm-up "
+             f"run that filled the kernel cache ({warm:.1f} s). Scores equal in every run.",
+             "",
+             "| configuration | options | wall time (s) | / serial-1 | / serial-all |",
+             "|---|---|---|---|---|"]
+    for name, t in med.items():
+        r1 = f"{t / base:.2f}" if base else "-"
+        ra = f"{t / med['serial-all']:.2f}" if "serial-all" in med else "-"
+        lines.append(f"| {name} | `{' '.join(chosen[name]) or '(default)'}` | {t:.1f} | "
+                     f"{r1} | {ra} |")
+    text = "\n".join(lines) + "\n"
+    (out / "bench_distributed.md").write_text(text)
+    (out / "bench_distributed.json").write_text(json.dumps(
+        {"times": times, "median": med, "study": study, "cores": cores(),
+         "cpu": cpu_name(), "warm_up_s": warm}, indent=1))
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
