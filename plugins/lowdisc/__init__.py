@@ -5,7 +5,8 @@ discrepancy and image-error measures, ``lowdisc.mitsuba_plugins`` the Mitsuba pl
 ``mi.set_variant(...)``, call ``lowdisc.register()`` (again after any variant change) so
 that scenes can say ``<sampler type="sobol">``. Render inside ``lowdisc.render_guard()`` (or
 free finished scenes with ``gc.collect()``): see ``lowdisc.tracing`` for the Dr.Jit abort
-it prevents.
+it prevents. ``lowdisc.bind_film(scene)`` lets the scene's samplers render the multi-pass
+images Mitsuba makes of wavefronts over 2^32 samples (see ``lowdisc.render``).
 """
 
 __version__ = "0.1.0"
@@ -17,3 +18,10 @@ def register(variant: str | None = None) -> None:
     """Register every lowdisc plugin for the active Mitsuba variant (or set ``variant``)."""
     from . import mitsuba_plugins as plugins
     plugins.register(variant)
+
+
+def bind_film(scene) -> int:
+    """Bind every lowdisc sampler of ``scene``'s sensors to its sensor's film, so that it
+    renders Mitsuba's multi-pass renders correctly (``lowdisc.render.bind_film``)."""
+    from .render import bind_film as bind
+    return bind(scene)

@@ -4,6 +4,20 @@
 sampler's ``sample_offset`` moves on), which is what Mitsuba's own multi-pass rendering
 cannot do with a Python sampler (it cannot tell the sampler its per-pass count).
 
+Mitsuba splits a render into passes by itself when its wavefront (pixels x spp) would
+exceed 2^32 - 1 samples (about 2048 spp at 1920x1080), or when the integrator's
+``samples_per_pass`` is set; before each pass it calls the sampler's ``seed(seed,
+pixels * spp_per_pass)``, and ``advance()`` after it. ``set_samples_per_wavefront``, which
+tells C++ samplers the per-pass count, is not virtual, so a Python sampler never sees it;
+and ``pixels * spp_per_pass`` alone does not tell it either (at 4096 spp, a 2^31-sample
+wavefront is one pass of 2^19 pixels or half of a 2^32-sample render of 2^20 pixels).
+With the film it is exact: ``bind_film(scene)`` gives each lowdisc sampler its sensor's
+film, whose pixel count it reads at every ``seed``, and the sampler then lays each pass
+out as Mitsuba does and moves every pixel on to its next block of samples at ``advance``.
+An unbound sampler refuses a multi-pass render, rather than render a wrong image.
+``render_passes`` splits by itself, too: into more passes than asked where one pass would
+exceed Mitsuba's limit (``plan_passes``).
+
 ``render_progressive`` adds samples to pixels in rounds (the paper's section 5.1 proposal).
 Each pixel carries ``replicates`` independently randomised copies of the sampler's
 sequence; in every round each replicate of each still-active pixel doubles its count, so
@@ -38,10 +52,51 @@ def _lowdisc_sampler(scene, sensor_index=0):
     return sampler
 
 
+# Mitsuba's largest wavefront (samples in one pass) in JIT variants
+WAVEFRONT_LIMIT = 0xFFFFFFFF
+
+
+def _film_pixels(sensor) -> int:
+    film = sensor.film()
+    w, h = (int(v) for v in film.crop_size())
+    if film.sample_border():
+        border = int(film.rfilter().border_size())
+        w, h = w + 2 * border, h + 2 * border
+    return w * h
+
+
+def bind_film(scene) -> int:
+    """Bind each sensor's lowdisc sampler to the sensor's film (``bind_film`` of the
+    sampler), so that Mitsuba's multi-pass renders come out right; returns how many
+    samplers were bound (samplers of other plugins are left alone)."""
+    bound = 0
+    for sensor in scene.sensors():
+        sampler = sensor.sampler()
+        if hasattr(sampler, "bind_film"):
+            sampler.bind_film(sensor.film())
+            bound += 1
+    return bound
+
+
+def plan_passes(pixels: int, spp: int, passes: int, limit: int = WAVEFRONT_LIMIT) -> int:
+    """The number of passes for ``spp`` samples in each of ``pixels`` pixels: the fewest
+    that ``spp`` divides, at least ``passes``, with at most ``limit`` samples in a pass."""
+    from .validation import check_int
+    pixels, spp = check_int(pixels, "pixels", 1), check_int(spp, "spp", 1)
+    passes = check_int(passes, "passes", 1)
+    for k in range(passes, spp + 1):
+        if spp % k == 0 and pixels * (spp // k) <= limit:
+            return k
+    raise ValueError(f"{pixels} pixels are more than one pass of Mitsuba can render "
+                     f"(at most {limit} samples), even at one sample per pixel per pass")
+
+
 @render_guard()
 def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) -> np.ndarray:
     """Render ``spp`` samples per pixel in ``passes`` passes of spp/passes samples each.
 
+    Where one pass of spp/passes samples would exceed Mitsuba's wavefront limit (2^32 - 1
+    samples), more passes are rendered (``plan_passes``: the fewest that spp divides).
     Pass k renders samples [k * spp/passes, (k+1) * spp/passes) of every pixel's sequence,
     so with a box filter (each sample in its own pixel) the result equals a one-pass render
     of ``spp`` samples up to float rounding; with a wider filter it is the mean of the
@@ -53,6 +108,7 @@ def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) 
     if check_int(passes, "passes", 1) and spp % passes:
         raise ValueError(f"passes must be a positive divisor of spp={spp}, got {passes}")
     sampler = _lowdisc_sampler(scene, sensor)
+    passes = plan_passes(_film_pixels(scene.sensors()[sensor]), spp, passes, WAVEFRONT_LIMIT)
     per = spp // passes
     with sampler.restored_counts():
         sampler.set_max_sample_count(spp)

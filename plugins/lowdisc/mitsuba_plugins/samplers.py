@@ -78,11 +78,12 @@ def _parse_table_max_mb(name: str, value) -> float:
 MULTIPASS_MESSAGE = (
     "lowdisc {name} sampler: Mitsuba is rendering this image in several passes "
     "(the integrator's samples_per_pass is below the sample count, or the wavefront "
-    "would exceed 2^32 samples). A Python sampler cannot see the per-pass sample count, "
-    "so it cannot assign its samples to pixels correctly; it refuses rather than render "
-    "a wrong image. Render in one pass (remove samples_per_pass), or use "
-    "lowdisc.render.render_passes(scene, spp=..., passes=...), which moves the "
-    "sampler's sample_offset forward between passes.")
+    "would exceed 2^32 samples). A Python sampler cannot see the per-pass sample count "
+    "unless it knows the film, so it cannot assign its samples to pixels correctly; it "
+    "refuses rather than render a wrong image. Call lowdisc.bind_film(scene) once after "
+    "loading the scene (the sampler then reads the per-pass count off the film's pixel "
+    "count), or use lowdisc.render.render_passes(scene, spp=..., passes=...), which "
+    "moves the sampler's sample_offset forward between passes.")
 
 
 def _read_properties(family: sequences.Family, props) -> dict:
@@ -164,6 +165,8 @@ class LowdiscSampler:
         self._pixel = None
         self._pixels = 1
         self._static_dim = None
+        self._film = None          # bind_film: the film whose pixels the wavefront covers
+        self._per_pass = None      # samples per pixel in each of Mitsuba's passes
         self.set_sample_count(self.config["sample_count"])
 
     # -- configuration ---------------------------------------------------------
@@ -247,6 +250,44 @@ class LowdiscSampler:
             return self.config["max_sample_count"]
         return self.sample_count()
 
+    def bind_film(self, film) -> None:
+        """Tell the sampler which film its sensor renders (``lowdisc.bind_film(scene)``
+        does it for every sensor of a scene). Mitsuba's ``seed(seed, wavefront_size)``
+        gives ``pixels * spp_per_pass``; knowing the film's pixels (read at every seed,
+        so a resized film is seen), the sampler derives Mitsuba's per-pass count and
+        renders multi-pass images (``samples_per_pass``, or wavefronts over 2^32
+        samples, which Mitsuba splits by itself) correctly instead of refusing them.
+        ``None`` unbinds."""
+        if film is not None and not hasattr(film, "crop_size"):
+            raise TypeError(f"{self._label()}: bind_film takes a Mitsuba film (or None), "
+                            f"got {type(film).__name__}")
+        self._film = film
+
+    def _film_pixels(self) -> int | None:
+        film = self._film
+        if film is None:
+            return None
+        w, h = (int(v) for v in film.crop_size())
+        if film.sample_border():
+            border = int(film.rfilter().border_size())
+            w, h = w + 2 * border, h + 2 * border
+        return w * h
+
+    def _samples_per_pass(self, size: int, spp: int) -> int:
+        """Samples of each pixel in this wavefront: ``spp`` (one pass) unless the bound
+        film says Mitsuba renders fewer per pass."""
+        pixels = self._film_pixels()
+        # not a pass over the film (mi.render re-seeds a 1-lane wavefront when done)
+        if pixels is None or size == pixels * spp or size % pixels:
+            return spp
+        per = size // pixels
+        if per > spp or spp % per:
+            raise RuntimeError(
+                f"{self._label()}: Mitsuba renders {per} samples per pixel per pass, which "
+                f"does not divide the sample count {spp}: the passes would not cover the "
+                "pixel's point set; choose a sample count that samples_per_pass divides")
+        return per
+
     @contextlib.contextmanager
     def restored_counts(self):
         """Restore sample_count, max_sample_count and sample_offset when the block ends
@@ -283,7 +324,10 @@ class LowdiscSampler:
         base = self.config["base_seed"]
         if self._jit:
             size = self.wavefront_size()
-            spp = self.sample_count()
+            # lane i is sample i % per of pixel i // per; per is the sample count unless
+            # Mitsuba renders in passes and the bound film tells (bind_film)
+            spp = self._samples_per_pass(size, self.sample_count())
+            self._per_pass = spp
             lane = dr.arange(mi.UInt32, size)
             if spp & (spp - 1) == 0:
                 pixel = lane >> int(math.log2(spp))
@@ -319,7 +363,15 @@ class LowdiscSampler:
 
     def advance(self):
         if self._jit:
-            raise RuntimeError(MULTIPASS_MESSAGE.format(name=self.family.name))
+            # Mitsuba calls it between its passes (JIT variants call it nowhere else):
+            # the next pass renders each pixel's next per-pass block of samples
+            per = self._per_pass
+            if per is None or per >= self.sample_count():
+                raise RuntimeError(MULTIPASS_MESSAGE.format(name=self.family.name))
+            self._index = self._index + dr.opaque(mi.UInt32, per)
+            self._dim = dr.opaque(mi.UInt32, 0)
+            self._static_dim = 0
+            return
         # (the C++ base only moves counters that lowdisc does not use: not called, so
         # that advance() from Python moves on one sample, not two)
         self._index = self._index + 1
@@ -412,6 +464,7 @@ class LowdiscSampler:
         other = type(self)(config=self.config)
         other.set_sample_count(self.sample_count())
         other.sample_offset = self.sample_offset
+        other._film = self._film
         return other
 
     def clone(self):
@@ -425,6 +478,7 @@ class LowdiscSampler:
             other._dim = type(self._dim)(self._dim) if self._jit else self._dim
             other._static_dim = self._static_dim
             other._pixels = self._pixels
+            other._per_pass = self._per_pass
         return other
 
     def to_string(self):

@@ -1,0 +1,137 @@
+"""Mitsuba's multi-pass renders (samples_per_pass, wavefronts over 2^32 samples) with a
+lowdisc sampler: right once the sampler knows its film, refused before; and
+render_passes splitting a too-large wavefront by itself."""
+
+import numpy as np
+import pytest
+from conftest import jit_variant, use_variant
+
+mi = pytest.importorskip("mitsuba")
+
+import lowdisc  # noqa: E402
+from lowdisc import render, sequences  # noqa: E402
+
+
+@pytest.fixture(scope="module", autouse=True)
+def rgb():
+    use_variant(jit_variant("rgb"))
+
+
+def cornell(sampler: str, spp: int, samples_per_pass: int | None = None, size: int = 16,
+            **props):
+    scene = mi.cornell_box()
+    scene["sensor"]["sampler"] = {"type": sampler, "sample_count": spp, **props}
+    scene["sensor"]["film"].update({"width": size, "height": size,
+                                    "rfilter": {"type": "box"}})
+    integrator = {"type": "path", "max_depth": 3}
+    if samples_per_pass:
+        integrator["samples_per_pass"] = samples_per_pass
+    scene["integrator"] = integrator
+    return mi.load_dict(scene)
+
+
+def chain(err: BaseException) -> str:
+    """The messages of an exception and of the ones it was raised from (mi.render wraps
+    the sampler's error in Dr.Jit's custom-operation error)."""
+    texts = []
+    while err is not None:
+        texts.append(str(err))
+        err = err.__cause__ or err.__context__
+    return " | ".join(texts)
+
+
+def image(scene, seed=5):
+    with lowdisc.render_guard():
+        return np.array(mi.render(scene, seed=seed), dtype=np.float64)
+
+
+@pytest.mark.parametrize("kind", sequences.SAMPLER_NAMES)
+def test_a_bound_sampler_renders_mitsubas_passes_as_one_pass(kind):
+    """Four passes of 4 (samples_per_pass) give each pixel the same 16 samples as one
+    pass: with a box filter the images agree up to the order of float sums."""
+    one = image(cornell(kind, 16))
+    scene = cornell(kind, 16, samples_per_pass=4)
+    assert lowdisc.bind_film(scene) == 1
+    four = image(scene)
+    assert np.isfinite(four).all() and one.max() > 0
+    assert np.abs(four - one).max() <= 1e-5 * one.max(), kind
+    # and not by accident: a pass of other samples (another seed) differs
+    assert np.abs(image(cornell(kind, 16), seed=6) - one).max() > 1e-3 * one.max()
+
+
+@pytest.mark.parametrize("kind", ["sobol", "lattice"])
+def test_an_unbound_sampler_refuses_mitsubas_passes(kind):
+    scene = cornell(kind, 16, samples_per_pass=4)
+    with pytest.raises(RuntimeError) as err:
+        image(scene)
+    assert "lowdisc.bind_film(scene)" in chain(err.value)
+
+
+def test_a_pass_count_that_does_not_divide_spp_is_refused():
+    scene = cornell("sobol", 12, samples_per_pass=8)   # Mitsuba itself refuses 12 / 8 ...
+    lowdisc.bind_film(scene)
+    with pytest.raises(RuntimeError) as err:
+        image(scene)
+    assert "multiple" in chain(err.value)
+    # ... but not its own split of a huge wavefront (spp // k samples per pass, which k
+    # need not divide): seeded as Mitsuba would, the sampler refuses
+    sampler = scene.sensors()[0].sampler()
+    with pytest.raises(RuntimeError, match="does not divide the sample count 12"):
+        sampler.seed(0, 16 * 16 * 5)
+
+
+def test_binding_leaves_other_samplers_alone_and_checks_its_argument():
+    assert lowdisc.bind_film(cornell("independent", 4)) == 0
+    sampler = cornell("sobol", 4).sensors()[0].sampler()
+    with pytest.raises(TypeError, match="bind_film takes a Mitsuba film"):
+        sampler.bind_film("film")
+    sampler.bind_film(None)                                # unbinding is allowed
+
+
+def mitsuba_passes(pixels: int, spp: int, limit: int = 0xFFFFFFFF) -> int:
+    """The pass count Mitsuba 3.9.1 chooses (src/render/integrator.cpp), where the
+    per-pass count it derives divides spp."""
+    per = spp
+    if pixels * spp > limit:
+        per = spp // -(-(pixels * spp) // limit)
+    return spp // per
+
+
+@pytest.mark.parametrize("pixels, spp", [(1920 * 1080, 4096), (1920 * 1080, 2048),
+                                         (3840 * 2160, 1024), (4096 * 4096, 256),
+                                         (512 * 512, 16384), (64, 64)])
+def test_render_passes_splits_as_mitsuba_does(pixels, spp):
+    k = render.plan_passes(pixels, spp, 1)
+    assert spp % k == 0 and pixels * (spp // k) <= render.WAVEFRONT_LIMIT
+    assert k == 1 or pixels * (spp // k) * 2 > render.WAVEFRONT_LIMIT or spp % (k - 1)
+    if spp % mitsuba_passes(pixels, spp) == 0:
+        assert k <= mitsuba_passes(pixels, spp)
+    assert render.plan_passes(pixels, spp, 2 * k) >= 2 * k       # more when asked
+
+
+def test_plan_passes_refuses_what_no_pass_count_fits():
+    with pytest.raises(ValueError, match="more than one pass"):
+        render.plan_passes(100, 4, 1, limit=99)
+    with pytest.raises(ValueError, match="spp"):
+        render.plan_passes(100, 0, 1)
+
+
+def test_render_passes_splits_a_too_large_wavefront_by_itself(monkeypatch):
+    use_variant(jit_variant("mono"))
+    from lowdisc.mitsuba_plugins.scenes import load_scene
+    try:
+        scene = load_scene("zoneplate", sampler="sobol", spp=16, width=16, height=16)
+        one = np.array(mi.render(scene, seed=2), dtype=np.float64)
+        calls = []
+        real = mi.render
+
+        def counting(*args, **kwargs):
+            calls.append(kwargs.get("spp"))
+            return real(*args, **kwargs)
+        monkeypatch.setattr(mi, "render", counting)
+        monkeypatch.setattr(render, "WAVEFRONT_LIMIT", 16 * 16 * 4)   # 4 spp per pass
+        split = render.render_passes(scene, 16, 1, seed=2)
+        assert calls == [4, 4, 4, 4]
+        assert np.abs(split - one).max() < 1e-5
+    finally:
+        use_variant(jit_variant("rgb"))
