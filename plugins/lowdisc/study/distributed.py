@@ -15,7 +15,9 @@ How it is laid out, and why:
   kernel over every core, and Mitsuba's variant and plugin registry are per process, not
   per thread; so a worker runs one group at a time (a process-wide lock, whatever the
   worker's thread count), and the right deployment is one worker process per machine (or
-  per GPU) with one thread: ``dask worker tcp://host:8786 --nworkers 1 --nthreads 1``.
+  per GPU) with one thread: ``dask worker tcp://host:8786 --nworkers 1 --nthreads 1
+  --memory-limit 0`` (no memory monitor: its collections could run in the middle of a
+  trace; a lowdisc task also turns pausing and spilling off in its worker).
   Several render processes on one machine oversubscribe its cores unless each is given
   its share with ``--jit-threads`` (``experiments/bench_distributed.py`` measures both).
 - **Each worker sets up its own Mitsuba.** Python plugins exist per process (a worker does
@@ -71,8 +73,25 @@ def _ensure_dask():
 
 # -- the worker's side ---------------------------------------------------------------------
 
+def _no_collections_from_the_memory_monitor() -> None:
+    """A Dask worker's memory monitor calls ``gc.collect()`` from its event loop when the
+    process nears its memory limit (to pause or spill), which ``render_guard`` cannot hold
+    off, and a collection in the middle of a trace can abort Dr.Jit (``lowdisc.tracing``).
+    The study's results are small rows, nothing to spill: turn pausing and spilling off
+    in this worker (``--memory-limit 0`` does it for the whole cluster)."""
+    try:
+        from distributed import get_worker
+        manager = get_worker().memory_manager
+    except (ImportError, ValueError, AttributeError):   # not in a worker, or another API
+        return
+    for name in ("memory_target_fraction", "memory_spill_fraction", "memory_pause_fraction"):
+        if hasattr(manager, name):
+            setattr(manager, name, False)
+
+
 def _prepare_worker(jit_threads: int | None) -> None:
     import gc
+    _no_collections_from_the_memory_monitor()
     if jit_threads is not None and _worker_ready["jit_threads"] != jit_threads:
         import drjit as dr
         dr.set_thread_count(int(jit_threads))
