@@ -1,0 +1,373 @@
+"""Projected-solid-angle (PSA) sampling of convex polygonal lights: density cos(theta) / PSA.
+
+A uniform Lambertian receiver of a uniform light integrates L * rho/pi * cos(theta) over
+the light's directions. Sampling those directions with density cos(theta) / PSA (PSA the
+light's projected solid angle, Lambert's irradiance form) makes every sample's estimate
+the exact irradiance: zero variance for an unoccluded diffuse receiver.
+
+The method (our own formulation of the "Nusselt analog" route; exact, not a warp):
+
+- In the receiver's frame (normal = z) orthographic projection of the unit hemisphere
+  onto the unit disk maps projected solid angle to area. A convex polygon seen from x is
+  the cone {w : g_k . w >= 0} of its inward edge-plane normals g_k = v_k x v_k+1 (vertices
+  relative to x, wound counter-clockwise as seen from x). On the meridian of azimuth phi,
+  d = (cos phi, sin phi, 0) and w = (r d, sqrt(1 - r^2)), the constraint g . w >= 0 reads
+  a tan(theta) + b >= 0 with a = g . d, b = g_z: a near bound r^2 >= b^2 / (a^2 + b^2) when
+  a > 0 > b, a far bound r^2 <= b^2 / (a^2 + b^2) when a < 0 (empty when also b < 0), the
+  horizon r^2 <= 1. So at each phi the region is one interval r0^2 <= r^2 <= r1^2.
+- The CDF in phi is the PSA of the polygon's part inside the wedge [phi_lo, phi]: by
+  Stokes only the polygon's edges contribute (the wedge's meridian sides have g_z = 0),
+  each its Lambert term 1/2 (g_z / |g|) * (the edge's arc length inside the wedge). The
+  polygon is first clipped to the upper hemisphere (Sutherland-Hodgman, padded to a fixed
+  2N points with repeats: repeated points are empty edges; the horizon edge is a chord in
+  z = 0, i.e. a great-circle arc of the horizon with g = +z), azimuths are unwrapped along
+  the clipped chain, so a zenith inside the polygon (a 2 pi range) and azimuths that
+  cross +-pi need no special case.
+- u0 -> phi by inverting that monotone CDF: safeguarded Newton (the derivative is
+  (r1^2 - r0^2)/2, from the constraints above) inside a shrinking bracket, bisection
+  when a step leaves it, a fixed iteration count; u1 -> r^2 = r0^2 + u1 (r1^2 - r0^2),
+  with 1 - r^2 formed from 1 - r0^2 and 1 - r1^2 (each a^2 / (a^2 + b^2), no cancellation
+  near the horizon). Then direction (r d, sqrt(1 - r^2)), density cos(theta) / PSA.
+
+The map is monotone in u1 exactly and in u0 up to the solver's tolerance, so strata of u
+stay strata of projected solid angle. Where float rounding makes it untrustworthy (tiny
+and near-hemispherical projected solid angles, lights nearly edge-on to the receiver:
+``psa_trusted``, thresholds measured by ``experiments/measure_psa_thresholds.py``) the
+caller samples by solid angle instead (the light shape's own sampler, which itself falls
+back to area sampling), with that sampler's density, so the estimate stays unbiased.
+
+Like the spherical samplers, one code runs on numpy (float64, component-first arrays)
+and on Dr.Jit (float32 in Mitsuba kernels); vertices are passed as a list of vectors
+relative to the shading point, ``normal`` a unit vector.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import vector_math as vm
+
+# Trusted range of the projected solid angle (sr, of pi for the whole hemisphere) and of
+# the polygon's azimuth span seen from the receiver; measured by
+# experiments/measure_psa_thresholds.py (see the module doc there for the criteria).
+MIN_PSA_F32 = 1e-4
+MAX_PSA_F32 = math.pi * (1.0 - 1e-4)
+MIN_PSA_F64 = 1e-12
+MAX_PSA_F64 = math.pi * (1.0 - 1e-10)
+
+ITERATIONS_F32 = 16      # Newton/bisection steps for phi (measured: see the tests)
+ITERATIONS_F64 = 24
+
+_TWO_PI = 2.0 * math.pi
+
+
+# ---------------------------------------------------------------------------------------
+# small helpers on 3-tuples of scalar arrays (numpy or Dr.Jit Float)
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a, b):
+    dp = vm.difference_of_products
+    return (dp(a[1], b[2], a[2], b[1]), dp(a[2], b[0], a[0], b[2]),
+            dp(a[0], b[1], a[1], b[0]))
+
+
+def _sel(mask, a, b):
+    return tuple(vm.select(mask, x, y) for x, y in zip(a, b))
+
+
+def _scale(a, s):
+    return tuple(x * s for x in a)
+
+
+def _norm(a):
+    return vm.sqrt(_dot(a, a))
+
+
+def _frame(n):
+    """Tangents t, s with (t, s, n) orthonormal, branch-free (Duff et al. 2017)."""
+    sign = vm.select(n[2] >= 0, 1.0, -1.0)
+    a = -1.0 / (sign + n[2])
+    b = n[0] * n[1] * a
+    return ((1.0 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]),
+            (b, sign + n[1] * n[1] * a, -n[1]))
+
+
+def _to_local(v, t, s, n):
+    return (_dot(t, v), _dot(s, v), _dot(n, v))
+
+
+def _zero_like(x):
+    return x * 0.0
+
+
+# ---------------------------------------------------------------------------------------
+# the clipped polygon and its azimuth CDF
+
+class _Polygon:
+    """A convex polygon seen from the receiver, in its local frame (z = normal)."""
+
+    def __init__(self, verts_local):
+        v = list(verts_local)
+        count = len(v)
+        # wind counter-clockwise as seen from x (then g_k are inward normals)
+        det = _dot(v[0], _cross(v[1], v[2]))
+        ccw = det >= 0
+        w = [_sel(ccw, v[k], v[(-k) % count]) for k in range(count)]
+        self.g = [_cross(w[k], w[(k + 1) % count]) for k in range(count)]
+        self.det = det
+
+        # Sutherland-Hodgman against z >= 0, two slots per input vertex (the vertex if
+        # above, the crossing of its outgoing edge if any), gaps filled by repeating the
+        # previous point; two passes so the first slots repeat the last point emitted.
+        slots = []
+        for k in range(count):
+            a, b = w[k], w[(k + 1) % count]
+            above_a, above_b = a[2] > 0, b[2] > 0
+            crosses = above_a != above_b
+            den = a[2] - b[2]
+            t = vm.select(crosses, a[2] / vm.select(crosses, den, 1.0), 0.0)
+            cut = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), _zero_like(a[2]))
+            slots.append((above_a, a))
+            slots.append((crosses, cut))
+        last = tuple(_zero_like(w[0][i]) for i in range(3))
+        chain = []
+        for pass_ in range(2):
+            for emit, point in slots:
+                last = _sel(emit, point, last)
+                if pass_ == 1:
+                    chain.append(last)
+        self.chain = chain
+        m = len(chain)
+
+        # per edge of the chain: great-circle normal h, Lambert weight c = h_z / (2|h|),
+        # full arc angle, azimuth step (h_z is the xy cross product: the step's sign)
+        self.h, self.c, self.theta, self.step = [], [], [], []
+        for j in range(m):
+            p, q = chain[j], chain[(j + 1) % m]
+            h = _cross(p, q)
+            hl = _norm(h)
+            self.h.append(h)
+            self.c.append(vm.select(hl > 0, 0.5 * h[2] / vm.select(hl > 0, hl, 1.0), 0.0))
+            self.theta.append(vm.atan2(hl, _dot(p, q)))
+            self.step.append(vm.atan2(h[2], p[0] * q[0] + p[1] * q[1]))
+        # An edge exactly through the zenith (h_z = 0 and the points on opposite sides)
+        # has an ambiguous step of +-pi; the loop closes to 0 (zenith not strictly
+        # inside: it is on that edge), which fixes it.
+        zero = _zero_like(self.c[0])
+        degenerate = [(h[2] == 0) & (p[0] * q[0] + p[1] * q[1] < 0)
+                      for h, p, q in zip(self.h, chain, chain[1:] + chain[:1])]
+        others = zero
+        for d, s in zip(degenerate, self.step):
+            others = others + vm.select(d, 0.0, s)
+        self.step = [vm.select(d, -others, s) for d, s in zip(degenerate, self.step)]
+
+        self.psa = zero
+        for c, th in zip(self.c, self.theta):
+            self.psa = self.psa + c * th
+        self.psa = vm.maximum(self.psa, 0.0)
+
+        # unwrapped azimuths: cumulative steps, anchored at the chain point farthest from
+        # the zenith (whose absolute azimuth is best defined)
+        cum, acc = [], zero
+        for s in self.step:
+            cum.append(acc)
+            acc = acc + s
+        cum.append(acc)
+        best_r2, anchor, anchor_cum = zero - 1.0, zero, zero
+        for j in range(m):
+            p = chain[j]
+            r2 = p[0] * p[0] + p[1] * p[1]
+            better = r2 > best_r2
+            best_r2 = vm.select(better, r2, best_r2)
+            anchor = vm.select(better, vm.atan2(p[1], p[0]), anchor)
+            anchor_cum = vm.select(better, cum[j], anchor_cum)
+        offset = anchor - anchor_cum
+        self.beta = [cb + offset for cb in cum]          # m + 1 values (last closes)
+        lo, hi = self.beta[0], self.beta[0]
+        for b in self.beta[1:]:
+            lo, hi = vm.minimum(lo, b), vm.maximum(hi, b)
+        self.lo, self.hi = lo, hi
+        self.valid = (self.psa > 0) & (hi > lo)
+
+    def cdf(self, phi):
+        """PSA of the part of the polygon with unwrapped azimuth in [lo, phi]."""
+        sin_p, cos_p = vm.sincos(phi)
+        m = len(self.chain)
+        total = _zero_like(phi)
+        for j in range(m):
+            p, q = self.chain[j], self.chain[(j + 1) % m]
+            h = self.h[j]
+            up = self.step[j] >= 0
+            low_pt = _sel(up, p, q)
+            b0, b1 = self.beta[j], self.beta[j + 1]
+            e_lo, e_hi = vm.minimum(b0, b1), vm.maximum(b0, b1)
+            # the edge's point at azimuth phi: (m x h) signed so that it faces d
+            sgn = vm.select(h[2] >= 0, 1.0, -1.0)
+            pt = (cos_p * h[2] * sgn, sin_p * h[2] * sgn,
+                  -(sin_p * h[1] + cos_p * h[0]) * sgn)
+            part = vm.atan2(_norm(_cross(low_pt, pt)), _dot(low_pt, pt))
+            part = vm.select(phi >= e_hi, self.theta[j], vm.select(phi <= e_lo, 0.0, part))
+            total = total + self.c[j] * part
+        return total
+
+    def radii(self, phi):
+        """(r0^2, r1^2, 1 - r0^2, 1 - r1^2) on the meridian of azimuth phi."""
+        sin_p, cos_p = vm.sincos(phi)
+        zero = _zero_like(phi)
+        r0, r1, c0, c1 = zero, zero + 1.0, zero + 1.0, zero
+        empty = phi != phi      # all False, of phi's kind
+        for g in self.g:
+            a = g[0] * cos_p + g[1] * sin_p
+            b = g[2]
+            den = a * a + b * b
+            den = vm.select(den > 0, den, 1.0)
+            q, one_minus_q = b * b / den, a * a / den
+            near = (a > 0) & (b < 0)
+            far = a < 0
+            empty = empty | (far & (b < 0)) | ((a == 0) & (b < 0))
+            nearer = near & (q > r0)
+            r0 = vm.select(nearer, q, r0)
+            c0 = vm.select(nearer, one_minus_q, c0)
+            tighter = far & (q < r1)
+            r1 = vm.select(tighter, q, r1)
+            c1 = vm.select(tighter, one_minus_q, c1)
+        ok = ~empty & (r1 > r0)
+        return (vm.select(ok, r0, 0.0), vm.select(ok, r1, 0.0),
+                vm.select(ok, c0, 1.0), vm.select(ok, c1, 1.0))
+
+    def density_in_phi(self, phi):
+        r0, r1, _, _ = self.radii(phi)
+        return 0.5 * (r1 - r0)
+
+    def solve_phi(self, u0, iterations, eps):
+        """phi with cdf(phi) = u0 * psa: Newton steps kept inside a shrinking bracket,
+        bisection when a step would leave it or when |cdf - target| did not at least
+        halve (Newton's 2-cycles across the kinks of the density at vertex azimuths);
+        the best point seen is returned (a converged lane stays converged)."""
+        target = u0 * self.psa
+        lo, hi = self.lo, self.hi
+        phi = lo + u0 * (hi - lo)
+        f_prev = _zero_like(phi) + self.psa + 1.0
+        best, best_size = phi, f_prev
+        converged = eps * self.psa
+        for _ in range(iterations):
+            f = self.cdf(phi) - target
+            size = vm.abs_(f)
+            better = size < best_size
+            best = vm.select(better, phi, best)
+            best_size = vm.select(better, size, best_size)
+            below = f < 0
+            lo = vm.select(below, phi, lo)
+            hi = vm.select(below, hi, phi)
+            slope = self.density_in_phi(phi)
+            newton = phi - f / vm.select(slope > 0, slope, 1.0)
+            inside = ((slope > 0) & (newton >= lo) & (newton <= hi)
+                      & ((size <= 0.5 * f_prev) | (size <= converged)))
+            f_prev = size
+            phi = vm.select(inside, newton, 0.5 * (lo + hi))
+        f = self.cdf(phi) - target
+        return vm.select(vm.abs_(f) < best_size, phi, best)
+
+
+def _sample_local(poly: _Polygon, u, double: bool):
+    phi = poly.solve_phi(u[0], ITERATIONS_F64 if double else ITERATIONS_F32,
+                         2.2e-16 if double else 1.2e-7)
+    r0, r1, c0, c1 = poly.radii(phi)
+    u1 = u[1]
+    r2 = r0 + u1 * (r1 - r0)
+    cos2 = c0 * (1.0 - u1) + c1 * u1          # 1 - r^2 without cancellation
+    sin_p, cos_p = vm.sincos(phi)
+    r = vm.safe_sqrt(r2)
+    cos_theta = vm.safe_sqrt(cos2)
+    local = (r * cos_p, r * sin_p, cos_theta)
+    pdf = vm.select(poly.valid, cos_theta / vm.select(poly.valid, poly.psa, 1.0), 0.0)
+    return local, pdf
+
+
+def _as_tuple(v):
+    return (v[0], v[1], v[2])
+
+
+def _prepare(vertices, normal):
+    n = _as_tuple(normal)
+    t, s = _frame(n)
+    local = [_to_local(_as_tuple(v), t, s, n) for v in vertices]
+    return _Polygon(local), (t, s, n)
+
+
+def _numpy_inputs(vertices, normal, extra=None, extra_k=2):
+    """numpy (..., 3) vertices, normal (and u (..., 2)) broadcast, component-first."""
+    named = {f"vertex{k}": (v, 3) for k, v in enumerate(vertices)}
+    named["normal"] = (normal, 3)
+    if extra is not None:
+        named["extra"] = (extra, extra_k)
+    batch, comp = vm.broadcast_inputs(**named)
+    n = comp["normal"]
+    n = n / np.maximum(np.sqrt(np.sum(n * n, axis=0)), 1e-300)
+    verts = [comp[f"vertex{k}"] for k in range(len(vertices))]
+    return batch, verts, n, comp.get("extra")
+
+
+# ---------------------------------------------------------------------------------------
+# public API (vertices relative to the shading point)
+
+def projected_solid_angle(vertices, normal):
+    """Projected solid angle (sr; pi is the whole hemisphere) of the convex polygon with
+    ``vertices`` (a list of >= 3 vectors relative to the shading point, either winding)
+    above the plane of ``normal``: the unit-radiance irradiance of Lambert's form.
+
+    numpy: each (..., 3), broadcast, result (...); Dr.Jit: vectors, result Float."""
+    if not vm.any_jit(normal, *vertices):
+        _, vertices, normal, _ = _numpy_inputs(vertices, normal)
+    poly, _ = _prepare(vertices, normal)
+    return poly.psa
+
+
+def sample_projected_polygon(vertices, normal, u):
+    """Direction with density cos(theta) / PSA over the polygon's part above the receiver.
+
+    Returns (direction, pdf in solid angle, psa): numpy direction (..., 3), pdf and psa
+    (...); Dr.Jit vectors and Floats. pdf is 0 where the polygon has no part above the
+    receiver's plane (psa = 0)."""
+    if vm.any_jit(normal, u, *vertices):
+        batch = None
+        double = vm.is_double(u[0])
+    else:
+        batch, vertices, normal, uu = _numpy_inputs(vertices, normal, u, 2)
+        u = uu
+        double = True
+    poly, (t, s, n) = _prepare(vertices, normal)
+    local, pdf = _sample_local(poly, u, double)
+    world = tuple(t[i] * local[0] + s[i] * local[1] + n[i] * local[2] for i in range(3))
+    if batch is None:
+        direction = vm.vec3(*world, kind=normal if vm.is_jit(normal) else None)
+        return direction, pdf, poly.psa
+    return np.moveaxis(np.stack(world), 0, -1), np.asarray(pdf), np.asarray(poly.psa)
+
+
+def phi_cdf(vertices, normal, phi):
+    """(cdf(phi) / psa, lo, hi): the azimuth CDF of the sampler (numpy, for tests)."""
+    _, vertices, normal, _ = _numpy_inputs(vertices, normal)
+    poly, _ = _prepare(vertices, normal)
+    phi = np.asarray(phi, dtype=np.float64)
+    return poly.cdf(phi) / np.where(poly.psa > 0, poly.psa, 1.0), poly.lo, poly.hi
+
+
+def psa_trusted(psa, double: bool):
+    """Per-lane mask: may PSA sampling be used for a polygon of projected solid angle psa?
+    Only inside [MIN_PSA, MAX_PSA] of the precision computed in; the choice depends only
+    on the geometry (never on u), so the caller's density can repeat it."""
+    lo, hi = (MIN_PSA_F64, MAX_PSA_F64) if double else (MIN_PSA_F32, MAX_PSA_F32)
+    return (psa >= lo) & (psa <= hi)
+
+
+def pdf_direction(psa, normal, direction):
+    """Density cos(theta) / psa of a (unit) direction, 0 below the horizon or psa = 0."""
+    cos = _dot(_as_tuple(normal), _as_tuple(direction))
+    ok = (cos > 0) & (psa > 0)
+    return vm.select(ok, cos / vm.select(psa > 0, psa, 1.0), 0.0)
