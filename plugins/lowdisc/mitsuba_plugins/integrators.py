@@ -39,7 +39,8 @@ from ..sampling import light_shapes
 from ..validation import check_int
 from ..tracing import render_guard
 
-LIGHT_SAMPLING = ("solid_angle", "area")
+LIGHT_SAMPLING = ("solid_angle", "projected_solid_angle", "area")
+SHAPE_SAMPLING = ("solid_angle", "projected_solid_angle")   # read the light-shape records
 
 # sample() unrolls its light and BSDF loops into the traced kernel: each sample adds its
 # code (measured on 2 cores, llvm: about 0.15 s of tracing and compilation per light + BSDF
@@ -158,11 +159,11 @@ def make_integrator_class():
             self.light_sampling = light_sampling
             self.emitter_samples, self.bsdf_samples = counts
             self.hide_emitters = hide_emitters
-            if (self.light_sampling == "solid_angle" and self.emitter_samples + self.bsdf_samples
+            if (self.light_sampling in SHAPE_SAMPLING and self.emitter_samples + self.bsdf_samples
                     and not dr.is_jit_v(mi.Float)):
                 # a scalar variant calls sample() once per sample: the light table would be
                 # read back from the scene for every sample
-                raise ValueError(f"lowdisc_direct: light_sampling='solid_angle' needs a JIT "
+                raise ValueError(f"lowdisc_direct: light_sampling={self.light_sampling!r} needs a JIT "
                                  f"variant (llvm_ad_*, cuda_ad_*), not {mi.variant()}; use "
                                  "light_sampling='area' in scalar variants")
 
@@ -227,12 +228,24 @@ def make_integrator_class():
                           if isinstance(value, tuple) else dr.select(is_kind, value, result))
             return result
 
-        def _primitive_pdf(self, lights, index, x, hit_point, active):
+        def _receiver_normal(self, si):
+            """The normal of the hemisphere projected-solid-angle sampling covers: the
+            shading normal on the side the ray came from (two-sided BSDFs)."""
+            n = si.sh_frame.n
+            return dr.select(si.wi.z >= 0, n, -n)
+
+        def _primitive_pdf(self, lights, index, si, hit_point, active):
             """Density (solid angle, selection included) of the light technique for the
-            direction from x to hit_point on primitive ``index``."""
+            direction from si.p to hit_point on primitive ``index``."""
             kind, p0, e1, e2, prob = self._primitive(lights, index, active)
-            pdf = self._per_kind(lights, kind,
-                                 lambda shape: shape.pdf(p0, e1, e2, x, hit_point))
+            x = si.p
+            if self.light_sampling == "projected_solid_angle":
+                n = self._receiver_normal(si)
+                pdf = self._per_kind(lights, kind, lambda shape: shape.pdf_projected(
+                    p0, e1, e2, x, n, hit_point))
+            else:
+                pdf = self._per_kind(lights, kind,
+                                     lambda shape: shape.pdf(p0, e1, e2, x, hit_point))
             return dr.select(active, prob * pdf, 0.0)
 
         def _sample_light(self, scene, lights, si, sampler, active):
@@ -248,8 +261,13 @@ def make_integrator_class():
             u = sampler.next_2d(active)
             kind, p0, e1, e2, prob = self._primitive(lights, index, active)
             x = si.p
-            direction, pdf, dist = self._per_kind(
-                lights, kind, lambda shape: tuple(shape.sample(p0, e1, e2, x, u)[:3]))
+            if self.light_sampling == "projected_solid_angle":
+                n = self._receiver_normal(si)
+                direction, pdf, dist = self._per_kind(lights, kind, lambda shape: tuple(
+                    shape.sample_projected(p0, e1, e2, x, n, u)[:3]))
+            else:
+                direction, pdf, dist = self._per_kind(
+                    lights, kind, lambda shape: tuple(shape.sample(p0, e1, e2, x, u)[:3]))
             ok = active & (pdf > 0) & (dist > 0) & dr.all(dr.isfinite(direction))
             point = x + direction * dist
             ok &= ~scene.ray_test(si.spawn_ray_to(point), ok)
@@ -283,7 +301,8 @@ def make_integrator_class():
             if n_em == n_bs == 0:
                 return result, valid, []
             bsdf = si.bsdf(ray)
-            lights = self._device_lights(scene) if self.light_sampling == "solid_angle" else None
+            lights = (self._device_lights(scene) if self.light_sampling in SHAPE_SAMPLING
+                      else None)
             smooth = valid & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
 
             # Multi-sample MIS (Veach 1997) with the power heuristic: a sample of technique
@@ -320,7 +339,7 @@ def make_integrator_class():
                     if lights is not None:
                         first = dr.gather(mi.Int32, lights["first"], eid, has_em)
                         idx = self._hit_primitive(lights, eid, first, hit, has_em)
-                        lpdf = self._primitive_pdf(lights, idx, si.p, hit.p, has_em)
+                        lpdf = self._primitive_pdf(lights, idx, si, hit.p, has_em)
                     else:
                         ds = mi.DirectionSample3f(scene, hit, si)
                         lpdf = scene.pdf_emitter_direction(si, ds, has_em & ~delta)

@@ -5,7 +5,9 @@ Mitsuba shapes it takes and how they split into primitives, how a Mitsuba hit ma
 primitive, its sampler (solid angle where float32 is trusted, area elsewhere), its solid
 angle and that trusted range, the area density of the fallback, the light technique's
 density for MIS, and a hit test (whether a ray from a shading point meets a primitive;
-the conformance tests check samples and densities against it). The integrator loops over
+the conformance tests check samples and densities against it), and its corners for
+projected-solid-angle sampling (``sample_projected``/``pdf_projected``, density
+cos(theta) / PSA about the receiver's normal). The integrator loops over
 the records of the shapes a scene has wherever a kind matters, and each lane takes its
 own primitive's result, for any number of kinds; so another shape (projected-solid-angle
 sampling, a disk) is another record (``register_light_shape``), not another branch.
@@ -26,6 +28,7 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
+from . import projected_solid_angle as psa
 from . import spherical_rectangle as srect
 from . import spherical_triangle as stri
 from . import vector_math as vm
@@ -60,6 +63,40 @@ class LightShape:
     trusted: Callable                   # (omega, double) -> mask
     area_fraction: float                # area / |e1 x e2|
     inside: Callable                    # (s, t, tolerance) -> mask, p0 + s e1 + t e2
+    # the corners of a convex primitive, in order, (p0, e1, e2) -> list of points: what
+    # projected-solid-angle sampling needs; None: that mode samples it by solid angle
+    corners: Callable = None
+
+    def sample_projected(self, p0, e1, e2, x, normal, u):
+        """(direction, pdf, distance, used_psa): density cos(theta) / PSA about the
+        receiver's ``normal`` (``sampling.projected_solid_angle``) where ``psa_trusted``,
+        else ``sample`` (solid angle, or area) with its own density; the rule depends on
+        the geometry only, and ``pdf_projected`` repeats it."""
+        fb_dir, fb_pdf, fb_dist, _ = self.sample(p0, e1, e2, x, u)
+        if self.corners is None:
+            return fb_dir, fb_pdf, fb_dist, vm.false_like(fb_pdf)
+        verts = [c - x for c in self.corners(p0, e1, e2)]
+        direction, pdf, omega_p = psa.sample_projected_polygon(verts, normal, u)
+        used = (pdf > 0) & psa.psa_trusted(omega_p, vm.is_double(omega_p))
+        n2 = vm.cross(e1, e2)
+        along = vm.dot(n2, direction)
+        dist = vm.abs_(vm.select(along != 0, vm.dot(n2, p0 - x)
+                                 / vm.select(along != 0, along, 1.0), 0.0))
+        return (vm.select(used, direction, fb_dir), vm.select(used, pdf, fb_pdf),
+                vm.select(used, dist, fb_dist), used)
+
+    def pdf_projected(self, p0, e1, e2, x, normal, point):
+        """Density in solid angle that ``sample_projected`` gives the direction x ->
+        point (on the primitive)."""
+        import drjit as dr
+        fallback = self.pdf(p0, e1, e2, x, point)
+        if self.corners is None:
+            return fallback
+        verts = [c - x for c in self.corners(p0, e1, e2)]
+        omega_p = psa.projected_solid_angle(verts, normal)
+        used = psa.psa_trusted(omega_p, vm.is_double(omega_p)) & (omega_p > 0)
+        density = psa.pdf_direction(omega_p, normal, dr.normalize(point - x))
+        return dr.select(used, density, fallback)
 
     def area_density(self, p0, e1, e2, x, point):
         """Solid-angle density of uniform area sampling for the direction x -> point."""
@@ -142,7 +179,7 @@ TRIANGLE = LightShape(
     claims=lambda shape: _is_mesh_of_type(shape, "Mesh"),
     primitives=_triangle_primitives, single_primitive=False, sample=_triangle_sample,
     solid_angle=_triangle_solid_angle, trusted=stri.solid_angle_trusted, area_fraction=0.5,
-    inside=_in_triangle)
+    inside=_in_triangle, corners=lambda p0, e1, e2: [p0, p0 + e1, p0 + e2])
 
 
 # ---------------------------------------------------------------------------------------
@@ -169,7 +206,8 @@ RECTANGLE = LightShape(
     claims=lambda shape: _is_mesh_of_type(shape, "Rectangle"),
     primitives=_rectangle_primitives, single_primitive=True, sample=srect.sample_rectangle,
     solid_angle=srect.spherical_rectangle_solid_angle, trusted=srect.solid_angle_trusted,
-    area_fraction=1.0, inside=_in_rectangle)
+    area_fraction=1.0, inside=_in_rectangle,
+    corners=lambda p0, e1, e2: [p0, p0 + e1, p0 + e1 + e2, p0 + e2])
 
 
 # ---------------------------------------------------------------------------------------
