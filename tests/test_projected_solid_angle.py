@@ -231,7 +231,31 @@ def hard_cases():
 HARD = hard_cases()
 
 
-@pytest.mark.parametrize("precision", ["f32", "f64"])
+@pytest.mark.parametrize("case", HARD, ids=[c[0] for c in HARD])
+def test_hard_cases_float64_finite_and_exact_where_trusted(case):
+    """numpy float64: no NaN or infinity, the pdf is cos / PSA of the returned direction,
+    directions stay above the horizon, and where float64 is trusted each sample's
+    estimate cos / pdf is the PSA (1e-8), itself Lambert's value (the fallback is the solid-angle sampler,
+    tested in test_spherical_*)."""
+    name, record_name, p0, e1, e2, x, n = case
+    corners = np.array([p0, p0 + e1, p0 + e2] if record_name == "triangle"
+                       else [p0, p0 + e1, p0 + e1 + e2, p0 + e2]) - x
+    u = np.random.default_rng(4).random((4000, 2))
+    d, pdf, total = psa.sample_projected_polygon(list(corners), n, u)
+    assert np.isfinite(d).all() and np.isfinite(pdf).all() and np.isfinite(total).all()
+    exact = polygon_irradiance(corners, np.zeros(3), n)
+    # both Lambert sums cancel for tiny or grazing lights (edge terms ~ the angular size,
+    # the total ~ its square): 1e-5 relative covers 1e-12 sr; elsewhere see
+    # test_total_is_lamberts_irradiance (1e-10)
+    np.testing.assert_allclose(total, exact, rtol=1e-5, atol=1e-300)
+    np.testing.assert_allclose(pdf, psa.pdf_direction(total, n, d.T), rtol=1e-12)
+    trusted = psa.psa_trusted(total, True)
+    if trusted.any():
+        assert (d @ n >= 0).all()
+        np.testing.assert_allclose((d @ n / pdf)[trusted], total[trusted], rtol=1e-8)
+
+
+@pytest.mark.parametrize("precision", ["f32"])
 @pytest.mark.parametrize("case", HARD, ids=[c[0] for c in HARD])
 def test_hard_cases_finite_consistent_unbiased(case, precision):
     """No NaN or infinity; the returned pdf equals pdf_projected of the sampled point;
@@ -239,8 +263,7 @@ def test_hard_cases_finite_consistent_unbiased(case, precision):
     horizon) is within 5 standard errors (plus float rounding) of Lambert's value, with
     PSA sampling where trusted and the solid-angle / area fallback elsewhere."""
     name, record_name, p0, e1, e2, x, n = case
-    variant = jit_variant("rgb") if precision == "f32" else "llvm_ad_rgb_double"
-    use_variant(variant)
+    use_variant(jit_variant("rgb"))
     import drjit as dr
     import mitsuba as mi
     from lowdisc.sampling import light_shapes
@@ -259,8 +282,13 @@ def test_hard_cases_finite_consistent_unbiased(case, precision):
     assert np.isfinite(d_h).all() and np.isfinite(pdf_h).all() and (pdf_h >= 0).all()
     assert np.isfinite(back_h).all()
     ok = pdf_h > 0
-    rtol = 2e-3 if precision == "f32" else 1e-8
-    np.testing.assert_allclose(back_h[ok & hit_h], pdf_h[ok & hit_h], rtol=rtol)
+    # PSA lanes: the density of the returned direction; fallback lanes: the area density
+    # of a point rebuilt from a float32 distance to a light 1e-6 across (1% in float32)
+    used_h = np.array(used)
+    for lanes, rtol in ((used_h, 2e-3 if precision == "f32" else 1e-8),
+                        (~used_h, 2e-2 if precision == "f32" else 1e-6)):
+        sel = ok & hit_h & lanes
+        np.testing.assert_allclose(back_h[sel], pdf_h[sel], rtol=rtol)
     corners = np.array([p0, p0 + e1, p0 + e2] if record_name == "triangle"
                        else [p0, p0 + e1, p0 + e1 + e2, p0 + e2])
     exact = polygon_irradiance(corners, x, n)
