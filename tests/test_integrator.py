@@ -47,17 +47,18 @@ def test_solid_angle_sampling_beats_area_sampling_under_a_large_light():
     assert err["solid_angle"] < 0.7 * err["area"], err
 
 
-def assert_same_mean_as_direct(make_scene):
-    """Image means under solid-angle sampling, area sampling and Mitsuba's `direct`
-    agree within 4 combined standard errors over seeds. ``make_scene(light_sampling)``."""
+def assert_same_mean_as_direct(make_scene, strategies=("solid_angle", "area")):
+    """Image means under each of ``strategies`` (solid-angle and area sampling) and
+    Mitsuba's `direct` agree within 4 combined standard errors over seeds.
+    ``make_scene(light_sampling)``."""
     means = {}
-    for name in ("solid_angle", "area", "direct"):
+    for name in strategies + ("direct",):
         sc = make_scene("area" if name == "direct" else name)
         extra = {"integrator": mi.load_dict({"type": "direct"})} if name == "direct" else {}
         means[name] = np.array([np.mean(np.array(mi.render(sc, seed=s, **extra)))
                                 for s in range(6)])
     base = means["direct"]
-    for name in ("solid_angle", "area"):
+    for name in strategies:
         m = means[name]
         se = np.sqrt(base.var(ddof=1) / len(base) + m.var(ddof=1) / len(m))
         assert abs(m.mean() - base.mean()) < 4 * se + 1e-5, (name, m.mean(), base.mean(), se)
@@ -70,9 +71,8 @@ def test_same_expected_image_as_mitsubas_direct_integrator(scene):
         light_sampling=strategy))
 
 
-def test_mixed_triangle_and_rectangle_lights_match_mitsubas_direct():
-    # a kernel traces only the maps of the kinds a scene has; with both, each lane must
-    # take its own primitive's
+def mixed_lights_scene(strategy):
+    """The Cornell box (a rectangle light) with a triangle light added."""
     use_variant(jit_variant("rgb"))
     import lowdisc
     from lowdisc.mitsuba_plugins.scenes import scene_path
@@ -89,7 +89,13 @@ def test_mixed_triangle_and_rectangle_lights_match_mitsubas_direct():
             "to_world": mi.ScalarTransform4f().translate([0.35, -0.3, 0.1]).scale(0.6),
             "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [4, 6, 9]}}}
         return mi.load_dict(d)
+    return make(strategy)
 
+
+def test_mixed_triangle_and_rectangle_lights_match_mitsubas_direct():
+    # a kernel traces only the maps of the kinds a scene has; with both, each lane must
+    # take its own primitive's
+    make = mixed_lights_scene
     from lowdisc.mitsuba_plugins.integrators import extract_light_primitives
     kinds = set(extract_light_primitives(make("area"))["kind"].tolist())
     assert kinds == {0, 1}
@@ -166,3 +172,57 @@ def test_solid_angle_sampling_is_refused_in_scalar_variants():
                for m in exception_messages(info.value))
     mi.load_dict({"type": "lowdisc_direct", "light_sampling": "area"})
     mi.load_dict({"type": "lowdisc_direct", "emitter_samples": 0, "bsdf_samples": 0})
+
+
+def test_projected_solid_angle_renders_converge_to_lamberts_formula():
+    """light_sampling='projected_solid_angle' under the large triangle: mean over 8 seeds
+    of 16 spp renders within the confidence bound of the exact pixel values (per pixel 7
+    standard errors, the image mean 4), no NaN; and with light samples only
+    (bsdf_samples=0) every pixel's error is far below solid-angle sampling's, the
+    zero-variance property of PSA sampling for a diffuse receiver."""
+    from lowdisc.mitsuba_plugins.scenes import plane_light_reference
+    sc = load("plane_large_triangle", "mono", sampler="independent", spp=16, width=16,
+              height=16, light_sampling="projected_solid_angle")
+    ref = plane_light_reference(sc)
+    imgs = np.array([np.array(mi.render(sc, seed=s))[..., 0] for s in range(8)],
+                    dtype=np.float64)
+    assert np.isfinite(imgs).all()
+    err = imgs.mean(axis=0) - ref
+    se = np.maximum(imgs.std(axis=0, ddof=1) / np.sqrt(8), 1e-6 * ref)
+    assert np.all(np.abs(err) < 7 * se)
+    assert abs(err.mean()) < 4 * np.sqrt(np.mean(se ** 2) / err.size) + 1e-6 * ref.mean()
+    # Sobol pixel positions, so that what is left is the light estimate's own error
+    sc = load("plane_large_triangle", "mono", sampler="sobol", spp=16, width=16,
+              height=16, light_sampling="projected_solid_angle")
+    rmse = {}
+    for strategy in ("solid_angle", "projected_solid_angle"):
+        integrator = mi.load_dict({"type": "lowdisc_direct", "light_sampling": strategy,
+                                   "bsdf_samples": 0})
+        img = np.array(mi.render(sc, seed=1, integrator=integrator))[..., 0]
+        rmse[strategy] = np.sqrt(np.mean((img - ref) ** 2))
+    assert rmse["projected_solid_angle"] < 0.1 * rmse["solid_angle"], rmse
+
+
+@pytest.mark.parametrize("scene", ["cornell_triangle", "cornell_box", "mixed"])
+def test_projected_solid_angle_matches_mitsubas_direct(scene):
+    """PSA sampling (receivers facing lights at every angle, walls whose horizon the
+    lights cross, a triangle and a rectangle light in one scene) has the expected image
+    of Mitsuba's direct."""
+    if scene == "mixed":
+        make = mixed_lights_scene
+    else:
+        def make(strategy):
+            return load(scene, "rgb", sampler="independent", spp=64, width=24, height=24,
+                        light_sampling=strategy)
+    assert_same_mean_as_direct(make, ("projected_solid_angle",))
+
+
+def test_bad_light_sampling_value_lists_the_allowed_values():
+    use_variant(jit_variant("rgb"))
+    from lowdisc.mitsuba_plugins import register
+    register()
+    with pytest.raises(Exception) as info:
+        mi.load_dict({"type": "lowdisc_direct", "light_sampling": "psa"})
+    text = " ".join(exception_messages(info.value))
+    for allowed in ("'solid_angle'", "'projected_solid_angle'", "'area'"):
+        assert allowed in text, text
