@@ -7,7 +7,11 @@ sampling by multiple importance sampling (power heuristic), like Mitsuba's ``dir
 
 Parameters:
 
-- ``light_sampling``: ``"solid_angle"`` (default) or ``"area"``. ``"area"`` is Mitsuba's
+- ``light_sampling``: ``"solid_angle"`` (default), ``"projected_solid_angle"`` or
+  ``"area"``. ``"projected_solid_angle"`` takes the same lights as ``"solid_angle"`` and
+  samples a direction in the primitive with density cos(theta) / PSA about the receiver's
+  shading normal (``sampling.projected_solid_angle``; its own trusted range, solid angle
+  outside it), which makes a diffuse receiver's light estimate exact. ``"area"`` is Mitsuba's
   own emitter sampling (``Scene.sample_emitter_direction``) and works with any emitter.
   ``"solid_angle"`` needs every emitter to be an ``area`` emitter on a triangle mesh or a
   ``rectangle``; a light primitive (one triangle or rectangle) is picked with probability

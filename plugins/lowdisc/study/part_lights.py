@@ -3,7 +3,7 @@
 Jobs render the light scenes (``scenes/plane_large_triangle.xml``,
 ``plane_tiny_triangle.xml``, ``cornell_triangle.xml``, ``cornell_box.xml``) with the
 ``lowdisc_direct`` integrator under each sampler and each light-sampling strategy (area,
-solid angle), scored against exact references for the planes (Lambert's formula) and a
+solid angle, projected solid angle), scored against exact references for the planes (Lambert's formula) and a
 high-count render for the Cornell boxes. Two measurements need no scene: the paper's
 Figs. 7-11 (the directions each sampler gives over one spherical triangle) and the time
 that sample generation plus Arvo's map takes per sampler.
@@ -31,7 +31,7 @@ LIGHT_SCENES = {            # scene -> colour mode it needs, reference kind
     "cornell_triangle": ("rgb", "render"),
     "cornell_box": ("rgb", "render"),
 }
-STRATEGIES = ("area", "solid_angle")
+STRATEGIES = ("area", "solid_angle", "projected_solid_angle")
 REFERENCE_SPP = 4096
 REFERENCE_SEED = 4242
 
@@ -230,8 +230,9 @@ def report(doc, config, rows, out_dir):
         plt = pyplot()
         doc.para(f"Direct illumination (`lowdisc_direct`, MIS with BSDF sampling) at "
                  f"{config.light_size}x{config.light_size}, each light sampled by area "
-                 "(Mitsuba's own) or by solid angle (Arvo for triangles, Urena et al. for "
-                 "rectangles), driven by the scene's sampler. RMSE against the reference "
+                 "(Mitsuba's own), by solid angle (Arvo for triangles, Urena et al. for "
+                 "rectangles) or by projected solid angle (density cos / PSA, exact), "
+                 "driven by the scene's sampler. RMSE against the reference "
                  "named per scene, relative to the reference's RMS pixel value; time is "
                  "the median render time.")
         summary = {}
@@ -249,7 +250,7 @@ def report(doc, config, rows, out_dir):
                                                              for k in summary)]
             table = []
             for s in labels:
-                for strat in ("area", "solid_angle"):
+                for strat in STRATEGIES:
                     cells = [s, strat]
                     pts = []
                     for n in spps:
@@ -260,7 +261,8 @@ def report(doc, config, rows, out_dir):
                     table.append(cells)
                     if len(pts) >= 2:
                         pts = np.array(sorted(pts))
-                        ax.loglog(pts[:, 0], pts[:, 1], "o-" if strat == "solid_angle" else "x--",
+                        ax.loglog(pts[:, 0], pts[:, 1], {"solid_angle": "o-", "area": "x--"}
+                                  .get(strat, "s:"),
                                   ms=3, label=f"{s} {strat}")
             ref_kind = next(v["reference"] for k, v in summary.items() if k[0] == scene)
             nans = sum(v["nan"] for k, v in summary.items() if k[0] == scene)
@@ -281,7 +283,7 @@ def report(doc, config, rows, out_dir):
                         f"area sampling at {b['time'] / a['time']:.2f}x the time.")
         doc.figure(save_plot(fig, out_dir, "lights_error_vs_time.png", 100),
                    "Relative RMSE against time per light scene; solid lines solid-angle "
-                   "sampling, dashed area sampling.")
+                   "sampling, dashed area sampling, dotted projected-solid-angle sampling.")
     if gen:
         base = next((r["time_median_s"] for r in gen if r["sampler"] == "independent"), None)
         table = []
