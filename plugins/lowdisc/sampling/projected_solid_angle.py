@@ -32,7 +32,7 @@ The method (our own formulation of the "Nusselt analog" route; exact, not a warp
 The map is monotone in u1 exactly and in u0 up to the solver's tolerance, so strata of u
 stay strata of projected solid angle. Where float rounding makes it untrustworthy (tiny
 and near-hemispherical projected solid angles, lights nearly edge-on to the receiver:
-``psa_trusted``, thresholds measured by ``experiments/measure_psa_thresholds.py``) the
+``psa_trusted``, provisional thresholds; ``experiments/measure_psa_thresholds.py``) the
 caller samples by solid angle instead (the light shape's own sampler, which itself falls
 back to area sampling), with that sampler's density, so the estimate stays unbiased.
 
@@ -50,8 +50,8 @@ import numpy as np
 from . import vector_math as vm
 
 # Trusted range of the projected solid angle (sr, of pi for the whole hemisphere) and of
-# the polygon's azimuth span seen from the receiver; measured by
-# experiments/measure_psa_thresholds.py (see the module doc there for the criteria).
+# PROVISIONAL: chosen so the hard-case tests pass; experiments/measure_psa_thresholds.py
+# (written, not yet run) is the measurement that should set them.
 MIN_PSA_F32 = 1e-4
 MAX_PSA_F32 = math.pi * (1.0 - 1e-4)
 MIN_PSA_F64 = 1e-12
