@@ -49,7 +49,7 @@ import numpy as np
 
 from . import vector_math as vm
 
-# Trusted range of the projected solid angle (sr, of pi for the whole hemisphere) and of
+# Trusted range of the projected solid angle (sr; pi is the whole hemisphere).
 # PROVISIONAL: chosen so the hard-case tests pass; experiments/measure_psa_thresholds.py
 # (written, not yet run) is the measurement that should set them.
 MIN_PSA_F32 = 1e-4
