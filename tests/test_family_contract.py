@@ -66,11 +66,11 @@ def layout(n, kind=np.asarray):
     return kind(j), kind(pixel), kind(key)
 
 
-def words(family, n, scramble, pair, capacity=None, kind=np.asarray, base=None):
+def words(family, n, scramble, pair, capacity=None, kind=np.asarray, base=None, params=None):
     """Words (2, PIXELS * n) of dimension pair ``pair`` of every sample of the layout."""
     j, pixel, key = layout(n, kind)
     w = family.impl.pixel_words(j, pair, n, scramble, key, capacity=capacity, pixel=pixel,
-                                pixels=PIXELS, base=base)
+                                pixels=PIXELS, base=base, **(params or {}))
     return np.stack([np.asarray(w[0]), np.asarray(w[1])])
 
 
@@ -148,14 +148,17 @@ def test_a_table_of_base_words_gives_the_same_words(name, n, with_toy):
             length = impl.base_table_length(n, scramble, None, PIXELS)
         except ValueError:
             continue   # no table for this scramble (the sampler refuses table=true)
-        table = impl.base_words(np.arange(length, dtype=np.uint32), n)
+        # the parameters a sampler passes: completed for the scramble (lattice's baker
+        # searches another generator than its other scrambles)
+        params = sampler_family.params_for(scramble, {})
+        table = impl.base_words(np.arange(length, dtype=np.uint32), n, **params)
 
         def lookup(i, table=table):
             return tuple(t[np.asarray(i, dtype=np.int64)] for t in table)
 
         for pair in range(PAIRS):
             np.testing.assert_array_equal(
-                words(sampler_family, n, scramble, pair, base=lookup),
+                words(sampler_family, n, scramble, pair, base=lookup, params=params),
                 words(sampler_family, n, scramble, pair), err_msg=f"{scramble} pair {pair}")
 
 

@@ -264,9 +264,16 @@ def lattice_order(words_xy, plain):
     return None
 
 
+def untent(t):
+    """The inverse of ``lattice.tent_words`` (a bijection of the words)."""
+    t = arrays.u32(t)
+    return np.where(t & 1, (~t >> 1) | np.uint32(1 << 31), t >> 1).astype(np.uint32)
+
+
 def test_later_pairs_are_reordered_copies_of_the_lattice():
-    # as sets every pair is the lattice (translated by the rotation under "shift"); the
-    # order differs from pair 0's, and under "shift" from pixel to pixel
+    # as sets every pair is the lattice (translated by the rotation under "shift", and
+    # then tent-mapped under "baker"); the order differs from pair 0's, and under "shift"
+    # and "baker" from pixel to pixel
     for n, g in [(16, 7), (64, 13), (50, 7), (37, None)]:
         g = g or lattice.best_generator(n)
         plain = lattice.words(n, 2, generator=g)
@@ -276,6 +283,8 @@ def test_later_pairs_are_reordered_copies_of_the_lattice():
             order = {}
             for pair in range(4):
                 w = np.stack(lattice.pixel_words(j, pair, n, scramble, key, generator=g), axis=1)
+                if scramble == "baker":
+                    w = untent(w)
                 for p, w_pixel in enumerate(w.reshape(len(keys), n, 2)):
                     if scramble == "none":
                         assert {tuple(r) for r in w_pixel.tolist()} == \

@@ -110,6 +110,9 @@ def _read_properties(family: sequences.Family, props) -> dict:
                              what=" (a 32-bit word)")
     params = {p.name: p.parse(props[p.name], f"{name} sampler: {p.name}")
               for p in family.properties if p.name in props}
+    # defaults that depend on the scramble (lattice "baker": its generator criterion),
+    # resolved once, so the count check, the table and the kernel use the same ones
+    params = family.params_for(scramble, params)
     table = get("table", family.own_table is not None)
     if not isinstance(table, bool):
         raise ValueError(f"{name} sampler: table must be a boolean, got {table!r}")

@@ -154,6 +154,14 @@ class Family:
     def extensible(self) -> bool:
         return bool(self.impl.EXTENSIBLE)
 
+    def params_for(self, scramble: str, params: dict) -> dict:
+        """The family's parameters completed for ``scramble`` (the module's optional
+        ``resolve_params(scramble, params)``; lattice adds the criterion its ``"baker"``
+        scramble searches by), so that ``check_count``, ``base_words`` and
+        ``pixel_words`` all see the same parameters. Without that function: ``params``."""
+        resolve = getattr(self.impl, "resolve_params", None)
+        return dict(params) if resolve is None else resolve(scramble, dict(params))
+
     def __post_init__(self):
         # the claims that can be checked without computing anything; the rest is
         # tests/test_family_contract.py's

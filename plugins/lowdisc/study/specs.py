@@ -84,7 +84,11 @@ class SamplerSpec:
         if not self.lowdisc:
             return
         family = sequences.family(self.type)
-        family.check_count(int(spp))
+        record = sequences.record(self.type)
+        names = {p.name for p in record.properties}
+        params = record.params_for(self.scramble,
+                                   {k: v for k, v in self.props if k in names})
+        family.check_count(int(spp), **params)
         if self.type == "gfsr" and self.scramble == "none":
             words = family.kernel_table_words(int(spp), "none", pixels=int(pixels))
             if words > family.MAX_STREAM_WORDS:
