@@ -190,7 +190,8 @@ def _pattern_tables(doc, config, rows, out_dir):
              f"{max(len(config.seeds), config.repeats)} warm renders. "
              "Rows `*-none` are the paper's unrandomised sequences; `independent` stands for "
              "rand(), `stratified` for jittered sampling; rows without a suffix are our "
-             "randomised defaults. `rendered` is the count the sampler actually used "
+             "randomised defaults (`lattice-baker`: the lattice under its `baker` scramble, "
+             "shift then tent map). `rendered` is the count the sampler actually used "
              "(Mitsuba's `orthogonal` and `ldsampler` round it).")
     for pattern in patterns:
         labels = order({k[1] for k in summary if k[0] == pattern}, config)

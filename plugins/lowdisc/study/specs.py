@@ -111,9 +111,12 @@ PAPER = (
 )
 # every registered sampler family in its default (randomised) form
 RECOMMENDED = tuple(SamplerSpec(k, k) for k in sequences.SAMPLER_NAMES)
+# other randomisations worth a row of their own: the tent-transformed (baker's) lattice,
+# O(N^-2+e) on smooth integrands where the default shift is O(N^-1) (issue 13)
+VARIANTS = (SamplerSpec("lattice-baker", "lattice", (("scramble", "baker"),)),)
 MITSUBA = tuple(SamplerSpec(k, k, (), None, "mitsuba") for k in ("multijitter", "orthogonal",
                                                                   "ldsampler"))
-ALL = PAPER + RECOMMENDED + MITSUBA
+ALL = PAPER + RECOMMENDED + VARIANTS + MITSUBA
 EXTRA = (SamplerSpec("halton-none", "halton", (("scramble", "none"),), None, "lowdisc"),)
 BY_LABEL = {s.label: s for s in ALL + EXTRA}
 
@@ -140,7 +143,7 @@ class StudyConfig:
     patterns: tuple = PATTERNS
     samplers: tuple = tuple(s.label for s in ALL)
     curve_spp: tuple = (4, 16, 64, 256)    # error against time
-    curve_samplers: tuple = tuple(s.label for s in RECOMMENDED) + (
+    curve_samplers: tuple = tuple(s.label for s in RECOMMENDED + VARIANTS) + (
         "independent", "stratified", "multijitter", "orthogonal", "ldsampler")
     discrepancy_pixels: int = 16
     light_scenes: tuple = ("plane_large_triangle", "plane_tiny_triangle", "cornell_triangle",
