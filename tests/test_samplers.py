@@ -63,7 +63,9 @@ def test_pixel_position_is_a_net(kind, scramble, m):
                                                   nets.net_defects(pts[p, :, k], m))
 
 
-@pytest.mark.parametrize("scramble", scrambles("lattice"))
+# the translations of the lattice; "baker" tent-maps them (two points per stratum of
+# width 2/N: tests/test_baker.py, with its sampler's words checked bit for bit there)
+@pytest.mark.parametrize("scramble", [s for s in scrambles("lattice") if s != "baker"])
 @pytest.mark.parametrize("n", [16, 64, 100])
 def test_lattice_pixel_is_n_rooks(scramble, n):
     """Lattice samples of a pixel form an N-rooks pattern: each row and column of the
