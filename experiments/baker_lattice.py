@@ -19,7 +19,8 @@ Sobol takes at the largest spp: the error at equal time.
 Also, with ``--tent-nets``: the tent map on Owen-scrambled and digitally shifted Sobol
 points, measured on the host (numpy) on a sample of pixels, to see whether it helps nets.
 
-Writes baker_lattice.json and baker_lattice.md to --out and prints the table.
+Writes baker_lattice.json and .md to --out (tent_on_nets.json and .md with
+--skip-renders) and prints the table.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +55,7 @@ def measure(size: int, spps, seeds: int, repeats: int, configs=CONFIGS) -> list[
     reference = pattern.reference(size, size)
     rows = []
     for spp in spps:
+        print(f"baker_lattice: rendering {spp} spp", file=sys.stderr, flush=True)
         usable = [c for c in configs if _usable(c, spp, sequences)]
         scenes = [pattern.load(t, spp, size, props) for _, t, props in usable]
         rounds = timing.interleaved([functools.partial(render_scene, sc) for sc in scenes],
@@ -152,6 +155,7 @@ def tent_on_nets(size: int, spps, seeds: int, pixels: int = 4096) -> list[dict]:
              ("lattice baker", "lattice", "baker", False))
     out = []
     for label, kind, scramble, tent in cases:
+        print(f"baker_lattice: host samples of {label}", file=sys.stderr, flush=True)
         impl = sequences.family(kind)
         params = sequences.record(kind).params_for(scramble, {})
         for spp in spps:
@@ -193,30 +197,40 @@ def main(argv=None) -> int:
     parser.add_argument("--variant", default="llvm_ad_mono")
     parser.add_argument("--tent-nets", action="store_true",
                         help="also measure the tent map on Sobol's nets (host side)")
+    parser.add_argument("--net-pixels", type=int, default=4096,
+                        help="pixels sampled by --tent-nets (default 4096)")
+    parser.add_argument("--skip-renders", action="store_true",
+                        help="only the --tent-nets measurement (no Mitsuba renders)")
     parser.add_argument("--out", default="results/baker_lattice")
     args = parser.parse_args(argv)
     spps = [int(s) for s in args.spp.split(",")]
-    if args.seeds < 1 or args.repeats < 1 or len(set(spps)) != len(spps) or min(spps) < 1:
-        parser.error("--seeds and --repeats must be >= 1, --spp distinct positive integers")
+    if args.seeds < 1 or args.repeats < 1 or args.net_pixels < 1 or \
+            len(set(spps)) != len(spps) or min(spps) < 1:
+        parser.error("--seeds, --repeats and --net-pixels must be >= 1, --spp distinct "
+                     "positive integers")
+    if args.skip_renders and not args.tent_nets:
+        parser.error("--skip-renders leaves nothing to do without --tent-nets")
 
     import lowdisc
     from lowdisc import variants
     variant = variants.set_variant(args.variant, "mono")
     lowdisc.register()
-    rows = measure(args.size, spps, args.seeds, args.repeats)
-    summary, t_equal = summarise(rows)
-    text = f"variant {variant}\n\n" + markdown(rows, summary, t_equal, args.size, args.seeds)
-    result = {"variant": variant, "size": args.size, "rows": rows, "summary": summary,
-              "equal_time_s": t_equal}
+    text, result = f"variant {variant}", {"variant": variant, "size": args.size}
+    if not args.skip_renders:
+        rows = measure(args.size, spps, args.seeds, args.repeats)
+        summary, t_equal = summarise(rows)
+        text += "\n\n" + markdown(rows, summary, t_equal, args.size, args.seeds)
+        result.update(rows=rows, summary=summary, equal_time_s=t_equal)
     if args.tent_nets:
-        nets = tent_on_nets(args.size, spps, args.seeds)
+        nets = tent_on_nets(args.size, spps, args.seeds, args.net_pixels)
         result["tent_on_nets"] = nets
-        text += "\n\nThe tent map on nets (first pair, 4096 random pixels):\n\n" + \
-            tent_markdown(nets)
+        text += (f"\n\nThe tent map on nets (first pair, {args.net_pixels} random pixels, "
+                 f"{args.seeds} seeds):\n\n") + tent_markdown(nets)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "baker_lattice.json").write_text(json.dumps(result, indent=1))
-    (out / "baker_lattice.md").write_text(text + "\n")
+    name = "tent_on_nets" if args.skip_renders else "baker_lattice"
+    (out / f"{name}.json").write_text(json.dumps(result, indent=1))
+    (out / f"{name}.md").write_text(text + "\n")
     print(text)
     return 0
 
