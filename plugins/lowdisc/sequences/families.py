@@ -256,9 +256,14 @@ def _parse_criterion(value, label):
     return value
 
 
+def _parse_layout(value, label):
+    return sobol.check_layout(value, label)
+
+
 # --- the built-in families, in the order lists show them ---------------------------------
 
-register(Family("sobol", sobol, count_limit=hashing.MAX_COUNT, net_at_powers_of_two=True))
+register(Family("sobol", sobol, count_limit=hashing.MAX_COUNT, net_at_powers_of_two=True,
+                properties=(Property("layout", _parse_layout),)))
 register(Family(
     "gfsr", gfsr, count_limit=gfsr.MAX_CAPACITY,
     properties=(Property("trinomial", _parse_trinomial), Property("delay", _parse_delay)),

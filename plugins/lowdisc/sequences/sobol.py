@@ -223,11 +223,24 @@ def base_table_length(n: int, scramble: str, capacity: int | None = None, pixels
     return span * pixels if scramble == "none" else span
 
 
+LAYOUTS = ("2d", "4d")
+DEFAULT_LAYOUT = "2d"
+
+
+def check_layout(layout, label: str = "layout") -> str:
+    """``layout`` if it is one of LAYOUTS, else ValueError naming ``label`` and the values."""
+    if not isinstance(layout, str) or layout not in LAYOUTS:
+        raise ValueError(f"{label} must be one of {', '.join(map(repr, LAYOUTS))}; "
+                         f"got {layout!r}")
+    return layout
+
+
 def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
-                pixel=0, base=None, **params):
+                pixel=0, base=None, layout: str = DEFAULT_LAYOUT, **params):
     """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
 
-    Every pair reads the 2D (0, 2)-sequence formed by Sobol dimensions 0 and 1, through a
+    ``layout="2d"`` (padding in pairs): every pair reads the 2D (0, 2)-sequence formed by
+    Sobol dimensions 0 and 1, through a
     nested shuffle of the index within [0, 2^bits) and a per-coordinate scramble, both keyed
     by (pixel, pair). This is padding (Kollig and Keller 2002, Burley 2020): each pair is as
     well stratified as the pixel position, and pairs are decorrelated by their independent
@@ -236,12 +249,23 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     (default ``n``) bounds the indices a pixel will ever use (j < capacity, e.g. the cap of
     progressive rendering); kernels unroll ceil(log2(capacity)) conditional XORs.
 
+    ``layout="4d"`` (padding in blocks of two pairs, after Burley 2020): pairs 2b and
+    2b + 1 form block b, which reads the 4D Sobol points of dimensions 0..3 at one index
+    (pair 2b dimensions 0, 1; pair 2b + 1 dimensions 2, 3), shuffled by the nested index
+    shuffle keyed by (pixel, block) (block 0 unshuffled, as pair 0 of "2d") and each of the
+    four coordinates Owen-scrambled with its own key. So the 2^m samples of a pixel form a
+    4D digital net in every block: a (3, m, 4)-net by Sobol's construction (t = sum of
+    degrees - 1 of the polynomials x, x + 1, x^2 + x + 1, x^3 + x + 1), whose pairs (0, 1)
+    is a (0, m, 2)-net and the other projections nets of small t (tests/test_sobol_layout.py
+    measures them); blocks are decorrelated by their independent shuffles. A look-up table
+    (``base``) serves dimensions 0, 1; dimensions 2, 3 are computed.
+
     With ``scramble == "none"`` (the paper's set-up) the pixels read one global sequence:
     pixel ``pixel`` owns the aligned block of indices [pixel * 2^bits, (pixel + 1) * 2^bits)
     in natural order, so with 2^m samples each pixel's positions form a (0, m, 2)-net, and
-    pixels differ. Later pairs use fixed, pixel-independent shuffles within the block so
-    that they are not copies of the first. Indices wrap modulo 2^32 (images beyond 2^32
-    samples repeat blocks).
+    pixels differ. Later pairs (blocks) use fixed, pixel-independent shuffles within the
+    block so that they are not copies of the first. Indices wrap modulo 2^32 (images beyond
+    2^32 samples repeat blocks).
 
     ``base`` (optional) replaces the computation of the unscrambled point words by a
     function of the index, e.g. a look-up table of ``base_words`` (``lowdisc.mitsuba_plugins``'s
@@ -250,6 +274,9 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     bits = index_bits(hashing.check_capacity(check_count(n), capacity))
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
+    check_layout(layout)
+    if layout == "4d":
+        return _pixel_words_4d(j, pair, bits, scramble, key, pixel, base)
     if scramble == "none":
         # keyed by the pair alone; a word of j's kind (a numpy key would be converted to a
         # fresh one-element device array, a new kernel input, at every render)
@@ -264,3 +291,37 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
             hashing.scramble_base2(w1, scramble, pk ^ 0x3))
 
 
+_BLOCK_TAG = 0x4D4D   # keeps the keys of 4d blocks apart from those of 2d pairs
+
+
+def _pixel_words_4d(j, pair, bits: int, scramble: str, key, pixel, base):
+    """``pixel_words`` with ``layout="4d"``: pair -> (block pair >> 1, slot pair & 1).
+    ``pair`` is a Python int (the slot's code alone is traced) or a JIT word inside
+    symbolic loops (both slots are computed and selected per lane)."""
+    static = validation.is_int(pair)
+    block, slot = pair >> 1, pair & 1
+    full = bits if scramble != "none" else BITS
+
+    def dims(g, b):
+        # the slot's two Sobol dimensions at index g (b: index bits)
+        if static:
+            if slot == 0:
+                return base(g) if base is not None else (words(g, 0, b), words(g, 1, b))
+            return words(g, 2, b), words(g, 3, b)
+        w0, w1 = base(g) if base is not None else (words(g, 0, b), words(g, 1, b))
+        w2, w3 = words(g, 2, b), words(g, 3, b)
+        odd = slot == 1
+        return arrays.select(odd, w2, w0), arrays.select(odd, w3, w1)
+
+    if scramble == "none":
+        bk = hashing.hash_words(hashing.word(block, like=j), _BLOCK_TAG, 0xD1CE)
+        i = hashing.padding_index(j, block, bk, bits)
+        g = (hashing.word(pixel, like=j) << bits) | i
+        return dims(g, full)
+    bk = hashing.hash_combine(hashing.hash_combine(key, _BLOCK_TAG), block)
+    i = hashing.padding_index(j, block, bk ^ 0x1, bits)
+    w0, w1 = dims(i, bits)
+    # coordinate c = 2 slot + {0, 1} of the block has its own scramble key
+    c = 2 * slot if static else hashing.word(2, like=j) * slot
+    return (hashing.scramble_base2(w0, scramble, bk ^ (c + 0x2)),
+            hashing.scramble_base2(w1, scramble, bk ^ (c + 0x3)))
