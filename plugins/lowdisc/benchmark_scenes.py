@@ -1,0 +1,187 @@
+"""The real-scene benchmark: its scenes, their references and the scores (issue 12).
+
+Path-traced scenes in ``scenes/`` (procedural assets only: Mitsuba's shapes, its
+``checkerboard`` texture, and a sky map that ``sky_map`` writes at run time), each with
+``$sampler``, ``$spp``, ``$width``, ``$height``, ``$max_depth``. ``SCENES`` names them with
+the colour mode they render in (``cornell_spectral`` is the Cornell box again, rendered in
+a spectral variant: Mitsuba then draws a wavelength sample after the pixel position).
+
+Scores, for S seed images X_s of one sampler against a reference R that is the mean of K
+independent renders (``reference``):
+
+- **relative RMSE**, noise-corrected: E|X - R|^2 = E|X - I|^2 + E|R - I|^2 (X and R are
+  independent; I the true image), and E|R - I|^2 is estimated without bias by the per-pixel
+  variance of the K reference renders divided by K (``Reference.noise_mse``). So
+  MSE = mean_s |X_s - R|^2 - noise_mse, over the reference's mean square, square-rooted
+  (clamped at 0; the raw value is reported beside it).
+- **bias t-statistic**: D = mean over pixels and channels of (mean_s X_s - R); its
+  variance is estimated from the per-pixel spread over the seeds, assuming pixels are
+  independent (every sampler here randomises each pixel by its own hash or seed), plus the
+  reference's own: t = D / sqrt(se_X^2 + se_R^2). |t| > 3 flags a bias.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import images
+
+
+@dataclass(frozen=True)
+class BenchScene:
+    name: str
+    file: str          # scene file in scenes/
+    colour: str        # "rgb" or "spectral": the variant's colour mode
+    about: str
+
+
+SCENES = {s.name: s for s in (
+    BenchScene("cornell", "cornell_path", "rgb", "Cornell box, diffuse, depth 8"),
+    BenchScene("rough_dielectric", "rough_dielectric", "rgb",
+               "rough glass sphere and slab (GGX 0.15, Beckmann 0.3)"),
+    BenchScene("rough_conductor", "rough_conductor", "rgb",
+               "rough gold, copper and aluminium (alpha 0.1-0.3)"),
+    BenchScene("env_textured", "env_textured", "rgb",
+               "checkerboard floor, diffuse and rough-plastic spheres under a procedural HDR sky"),
+    BenchScene("thin_lens", "thin_lens", "rgb", "depth of field (thin lens, aperture 0.08)"),
+    BenchScene("glossy_small_light", "glossy_small_light", "rgb",
+               "Veach-style glossy plates under four small sphere lights"),
+    BenchScene("cornell_spectral", "cornell_path", "spectral",
+               "the Cornell box in a spectral variant (a wavelength sample per path)"),
+)}
+
+# The samplers compared: lowdisc's (sobol in its default layout and in both layouts) and
+# Mitsuba's built-ins, as (label, type, extra properties).
+LOWDISC = (("sobol", "sobol", {}), ("sobol-2d", "sobol", {"layout": "2d"}),
+           ("sobol-4d", "sobol", {"layout": "4d"}), ("halton", "halton", {}),
+           ("lattice", "lattice", {}), ("hammersley", "hammersley", {}))
+MITSUBA = (("independent", "independent", {}), ("stratified", "stratified", {}),
+           ("multijitter", "multijitter", {}), ("ldsampler", "ldsampler", {}),
+           ("orthogonal", "orthogonal", {}))
+SAMPLERS = {label: (kind, props) for label, kind, props in LOWDISC + MITSUBA}
+MITSUBA_LABELS = tuple(label for label, _, _ in MITSUBA)
+
+SKY_VERSION = 1
+
+
+def assets_dir() -> Path:
+    """Where generated assets are written (``$LOWDISC_ASSETS``, else a temp folder)."""
+    base = os.environ.get("LOWDISC_ASSETS")
+    path = Path(base) if base else Path(tempfile.gettempdir()) / f"lowdisc-assets-{os.getuid()}"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def sky_image(width: int = 128, height: int = 64) -> np.ndarray:
+    """A procedural HDR sky in lat-long layout (float32, (height, width, 3)): a gradient
+    from a warm horizon to a blue zenith, a dark ground, and a small sun (radius about 3
+    degrees, about 300 times brighter than the sky) at elevation 35 degrees, azimuth 60."""
+    v = (np.arange(height) + 0.5) / height            # 0 at the zenith, 1 at the nadir
+    u = (np.arange(width) + 0.5) / width
+    theta = v[:, None] * np.pi
+    phi = u[None, :] * 2 * np.pi
+    up = np.cos(theta)
+    sky = np.where(up[..., None] > 0,
+                   np.array([0.9, 0.85, 0.75]) * (1 - up[..., None]) ** 2 +
+                   np.array([0.25, 0.45, 1.0]) * (1 - (1 - up[..., None]) ** 2),
+                   np.array([0.08, 0.07, 0.06]))
+    sky = np.broadcast_to(sky, (height, width, 3)).copy()
+    d = np.stack([np.sin(theta) * np.cos(phi), np.cos(theta) * np.ones_like(phi),
+                  np.sin(theta) * np.sin(phi)], -1)
+    el, az = np.radians(35.0), np.radians(60.0)
+    sun = np.array([np.cos(el) * np.cos(az), np.sin(el), np.cos(el) * np.sin(az)])
+    cosang = d @ sun
+    sky[cosang > np.cos(np.radians(3.0))] = (300.0, 280.0, 240.0)
+    return sky.astype(np.float32)
+
+
+def sky_map() -> Path:
+    """Path of the procedural sky EXR (written once per SKY_VERSION, atomically)."""
+    path = assets_dir() / f"sky-v{SKY_VERSION}.exr"
+    if not path.is_file():
+        images.write_exr(path, sky_image())
+    return path
+
+
+def scene_params(name: str) -> dict:
+    """The XML parameters of benchmark scene ``name`` beyond sampler, spp and size."""
+    if name not in SCENES:
+        raise ValueError(f"unknown benchmark scene {name!r}; choose from {', '.join(SCENES)}")
+    return {"envmap": str(sky_map())} if SCENES[name].file == "env_textured" else {}
+
+
+def load(name: str, sampler: str, spp: int, size: int, max_depth: int = 8):
+    """Benchmark scene ``name`` with sampler ``sampler`` (a label of SAMPLERS) at ``spp``,
+    ``size`` x ``size``, in the active variant (which must have the scene's colour mode)."""
+    from .mitsuba_plugins.scenes import load_scene
+    if sampler not in SAMPLERS:
+        raise ValueError(f"unknown sampler {sampler!r}; choose from {', '.join(SAMPLERS)}")
+    kind, props = SAMPLERS[sampler]
+    return load_scene(SCENES[name].file, sampler=kind, spp=spp, sampler_props=props or None,
+                      width=size, height=size, max_depth=max_depth, **scene_params(name))
+
+
+@dataclass
+class Reference:
+    mean: np.ndarray          # (H, W, C) float64: the mean of the renders
+    var_of_mean: np.ndarray   # per-value variance of that mean (sample variance / K)
+    renders: int              # K
+    spp: int
+
+    @property
+    def noise_mse(self) -> float:
+        """Estimate of E|R - I|^2 per value (the reference's own noise)."""
+        return float(np.mean(self.var_of_mean))
+
+    @property
+    def mean_square(self) -> float:
+        return float(np.mean(np.square(self.mean)))
+
+
+def reference_from(renders) -> Reference:
+    a = np.stack([np.asarray(r, dtype=np.float64) for r in renders])
+    k = a.shape[0]
+    if k < 2:
+        raise ValueError("a reference needs at least 2 renders to estimate its noise")
+    return Reference(a.mean(0), a.var(0, ddof=1) / k, k, 0)
+
+
+def reference(name: str, size: int, spp: int, renders: int, max_depth: int = 8,
+              seed0: int = 50_000) -> Reference:
+    """The mean of ``renders`` independent-sampler renders of ``spp`` each."""
+    from .study.scored_renders import render_scene
+    from .tracing import render_guard
+    scene = load(name, "independent", spp, size, max_depth)
+    out = []
+    for k in range(renders):
+        with render_guard():
+            out.append(np.array(render_scene(scene, seed0 + k), dtype=np.float64))
+    del scene
+    ref = reference_from(out)
+    ref.spp = spp
+    return ref
+
+
+def scores(imgs, ref: Reference) -> dict:
+    """Scores of seed images ``imgs`` (a list of (H, W, C)) against ``ref`` (module doc)."""
+    a = np.stack([np.nan_to_num(np.asarray(i, dtype=np.float64), nan=0.0, posinf=0.0)
+                  for i in imgs])
+    s = a.shape[0]
+    mse_raw = float(np.mean(np.square(a - ref.mean)))
+    mse = max(0.0, mse_raw - ref.noise_mse)
+    scale = ref.mean_square
+    diff = float(np.mean(a.mean(0) - ref.mean))
+    values = a[0].size
+    se_x2 = float(np.sum(a.var(0, ddof=1) / s)) / values ** 2 if s > 1 else math.nan
+    se_r2 = float(np.sum(ref.var_of_mean)) / values ** 2
+    ref_level = float(np.mean(ref.mean))
+    return {"rel_rmse": math.sqrt(mse / scale), "rel_rmse_raw": math.sqrt(mse_raw / scale),
+            "ref_noise_share": ref.noise_mse / mse_raw if mse_raw else math.nan,
+            "bias_rel": diff / ref_level, "bias_t": diff / math.sqrt(se_x2 + se_r2),
+            "nan_values": int(sum(np.count_nonzero(~np.isfinite(np.asarray(i))) for i in imgs))}
