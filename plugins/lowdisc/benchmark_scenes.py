@@ -185,3 +185,40 @@ def scores(imgs, ref: Reference) -> dict:
             "ref_noise_share": ref.noise_mse / mse_raw if mse_raw else math.nan,
             "bias_rel": diff / ref_level, "bias_t": diff / math.sqrt(se_x2 + se_r2),
             "nan_values": int(sum(np.count_nonzero(~np.isfinite(np.asarray(i))) for i in imgs))}
+
+
+def compare(name: str, size: int, spp: int, samplers, seeds: int, ref: Reference,
+            max_depth: int = 8) -> list[dict]:
+    """One timing group: every sampler of ``samplers`` (labels; ``independent`` among
+    them, the time base) on scene ``name`` at ``spp``. Each is warmed up, then rendered in
+    ``seeds`` rounds (seeds 0 .. seeds-1), each round in a new seeded random order
+    (``lowdisc.timing.interleaved``); the images of the rounds are scored against ``ref``
+    and the time ratio to independent is the median over rounds of the ratio within a
+    round (paired). Returns one row per sampler."""
+    import functools
+    from . import timing
+    from .study.scored_renders import render_scene
+    samplers = list(samplers)
+    if "independent" not in samplers:
+        raise ValueError("compare() needs 'independent' among the samplers: it is the time base")
+    if seeds < 2:
+        raise ValueError(f"seeds must be at least 2 (the bias test needs a spread), got {seeds}")
+    scenes = [load(name, s, spp, size, max_depth) for s in samplers]
+    rendered = [int(sc.sensors()[0].sampler().sample_count()) for sc in scenes]
+    rounds = timing.interleaved([functools.partial(render_scene, sc) for sc in scenes],
+                                seeds, warmup_seed=1000, keep_values=True)
+    del scenes
+    base = samplers.index("independent")
+    rows = []
+    for k, label in enumerate(samplers):
+        imgs = [np.array(v, dtype=np.float64) for v in rounds.values[k]]
+        ratio = float(rounds.paired_ratio(k, base))
+        sc = scores(imgs, ref)
+        rows.append({"scene": name, "size": int(size), "spp": int(spp), "sampler": label,
+                     "spp_rendered": rendered[k], "seeds": int(seeds),
+                     "max_depth": int(max_depth),
+                     "time_median_s": float(rounds.series[k].median),
+                     "time_ratio": ratio, **sc,
+                     "eq_time_rel_rmse": sc["rel_rmse"] * math.sqrt(ratio),
+                     "ref_renders": ref.renders, "ref_spp": ref.spp})
+    return rows

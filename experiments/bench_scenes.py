@@ -1,0 +1,156 @@
+"""Samplers on path-traced scenes: error, time, error at equal time, bias (issue 12).
+
+Scenes: ``lowdisc.benchmark_scenes.SCENES`` (Cornell box at depth 8, rough dielectric,
+rough conductor, a textured floor under a procedural HDR sky, thin-lens depth of field,
+Veach-style glossy plates under small lights, and the Cornell box in a spectral variant).
+For each scene, spp and sampler: relative RMSE against a reference made of
+``--ref-renders`` independent renders of ``--ref-spp`` each, with the reference's own
+noise (the spread of those renders) subtracted from the measured MSE; the render time,
+with its ratio to independent's as the median over rounds of the paired ratio (all
+samplers of one scene and spp render in rounds in seeded random order,
+``lowdisc.timing.interleaved``: one round per seed); the error at equal time
+``rel_rmse * sqrt(time ratio)``; and the bias t-statistic of the seed-mean image against
+the reference (module doc of ``lowdisc.benchmark_scenes``).
+
+    python experiments/bench_scenes.py [--scenes cornell,...] [--spp 16,64,256]
+        [--size 64] [--seeds 4] [--ref-renders 8] [--ref-spp 1024]
+        [--samplers sobol,sobol-4d,...] [--variant llvm_ad_rgb] [--out results/bench_scenes]
+
+Writes bench_scenes.json (rows) and bench_scenes.md (tables and the targets' verdict) to
+--out; references are cached there as .npz. Prints the tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import math
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from lowdisc import benchmark_scenes as bs
+
+
+def cached_reference(out: Path, name, size, spp, renders, max_depth):
+    path = out / f"ref-{name}-{size}px-{renders}x{spp}spp-d{max_depth}.npz"
+    if path.is_file():
+        z = np.load(path)
+        ref = bs.Reference(z["mean"], z["var_of_mean"], int(z["renders"]), int(z["spp"]))
+        return ref
+    ref = bs.reference(name, size, spp, renders, max_depth)
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez(tmp, mean=ref.mean, var_of_mean=ref.var_of_mean, renders=ref.renders,
+             spp=ref.spp)
+    tmp.replace(path)
+    return ref
+
+
+def table(rows, scene) -> list[str]:
+    spps = sorted({r["spp"] for r in rows if r["scene"] == scene})
+    head = "| sampler | " + " | ".join(
+        f"{n} spp: rel RMSE / x time / eq-time / bias t" for n in spps) + " |"
+    lines = [head, "|---" * (len(spps) + 1) + "|"]
+    for label in dict.fromkeys(r["sampler"] for r in rows if r["scene"] == scene):
+        cells = [label]
+        for n in spps:
+            r = next((r for r in rows if r["scene"] == scene and r["spp"] == n
+                      and r["sampler"] == label), None)
+            cells.append("-" if r is None else
+                         f"{r['rel_rmse']:.4f} / {r['time_ratio']:.2f} / "
+                         f"{r['eq_time_rel_rmse']:.4f} / {r['bias_t']:+.1f}"
+                         + (f" ({r['spp_rendered']})" if r["spp_rendered"] != n else ""))
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def verdict(rows, default="sobol") -> list[str]:
+    """The issue's targets, per scene and spp: the default sampler's equal-time error over
+    the best of Mitsuba's, and its bias."""
+    out = ["| scene | spp | default eq-time / best Mitsuba eq-time (which) | <= 0.8? | "
+           "default bias t | unbiased (|t| < 3)? |", "|---|---|---|---|---|---|"]
+    for scene in dict.fromkeys(r["scene"] for r in rows):
+        for n in sorted({r["spp"] for r in rows if r["scene"] == scene}):
+            here = [r for r in rows if r["scene"] == scene and r["spp"] == n]
+            d = next((r for r in here if r["sampler"] == default), None)
+            m = [r for r in here if r["sampler"] in bs.MITSUBA_LABELS]
+            if d is None or not m:
+                continue
+            best = min(m, key=lambda r: r["eq_time_rel_rmse"])
+            q = d["eq_time_rel_rmse"] / best["eq_time_rel_rmse"]
+            out.append(f"| {scene} | {n} | {q:.2f} ({best['sampler']}) | "
+                       f"{'yes' if q <= 0.8 else 'no'} | {d['bias_t']:+.1f} | "
+                       f"{'yes' if abs(d['bias_t']) < 3 else 'no'} |")
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenes", default=",".join(bs.SCENES))
+    ap.add_argument("--spp", default="16,64,256")
+    ap.add_argument("--size", type=int, default=64)
+    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--ref-renders", type=int, default=8)
+    ap.add_argument("--ref-spp", type=int, default=1024)
+    ap.add_argument("--max-depth", type=int, default=8)
+    ap.add_argument("--samplers", default=",".join(bs.SAMPLERS))
+    ap.add_argument("--variant", default=None, help="backend, e.g. llvm_ad_rgb (the colour "
+                    "is each scene's)")
+    ap.add_argument("--out", default="results/bench_scenes")
+    args = ap.parse_args(argv)
+    scenes = args.scenes.split(",")
+    for s in scenes:
+        if s not in bs.SCENES:
+            ap.error(f"--scenes: unknown {s!r}; choose from {', '.join(bs.SCENES)}")
+    samplers = ["independent"] + [s for s in args.samplers.split(",") if s != "independent"]
+    for s in samplers:
+        if s not in bs.SAMPLERS:
+            ap.error(f"--samplers: unknown {s!r}; choose from {', '.join(bs.SAMPLERS)}")
+    spps = [int(s) for s in args.spp.split(",")]
+    if args.seeds < 2 or args.ref_renders < 2:
+        ap.error("--seeds and --ref-renders must be at least 2 (their spread is measured)")
+
+    from lowdisc import variants
+    import mitsuba as mi
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    # scenes grouped by colour mode, so that the variant changes once per mode
+    for scene in sorted(scenes, key=lambda s: bs.SCENES[s].colour != "rgb"):
+        variant = variants.set_variant(variants.in_colour(args.variant, bs.SCENES[scene].colour))
+        ref = cached_reference(out, scene, args.size, args.ref_spp, args.ref_renders,
+                               args.max_depth)
+        print(f"{scene} ({variant}): reference {ref.renders} x {ref.spp} spp", flush=True)
+        for n in spps:
+            group = bs.compare(scene, args.size, n, samplers, args.seeds, ref, args.max_depth)
+            for r in group:
+                r["variant"] = variant
+                print(f"  {n:>4} {r['sampler']:<12} {r['spp_rendered']:>4} spp  rel RMSE "
+                      f"{r['rel_rmse']:.4f} (raw {r['rel_rmse_raw']:.4f})  x{r['time_ratio']:.3f}"
+                      f"  eq-time {r['eq_time_rel_rmse']:.4f}  bias {100 * r['bias_rel']:+.2f}%"
+                      f" t={r['bias_t']:+.1f}", flush=True)
+            rows.extend(group)
+            gc.collect()
+            # partial results survive a cut-short run
+            (out / "bench_scenes.json").write_text(json.dumps({"rows": rows}, indent=1))
+    machine = f"{platform.node()} ({platform.machine()}, " \
+              f"{__import__('os').cpu_count()} CPUs), mitsuba {mi.__version__}"
+    (out / "bench_scenes.json").write_text(json.dumps({"machine": machine, "args": vars(args),
+                                                       "rows": rows}, indent=1))
+    lines = [f"Machine: {machine}. {args.size}x{args.size}, max_depth {args.max_depth}, "
+             f"{args.seeds} seeds; references: {args.ref_renders} independent renders of "
+             f"{args.ref_spp} spp, their noise subtracted from the MSE. Cells: relative RMSE "
+             "/ time over independent's (paired median) / relative RMSE at equal time / "
+             "bias t-statistic; (n): the spp a sampler rounded to.", ""]
+    for scene in dict.fromkeys(r["scene"] for r in rows):
+        lines += [f"### {scene}: {bs.SCENES[scene].about}", ""] + table(rows, scene) + [""]
+    lines += ["### Targets (default sampler: sobol)", ""] + verdict(rows)
+    (out / "bench_scenes.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    print(f"wrote {out / 'bench_scenes.md'}")
+
+
+if __name__ == "__main__":
+    main()
