@@ -252,7 +252,8 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     ``layout="4d"`` (padding in blocks of two pairs, after Burley 2020): pairs 2b and
     2b + 1 form block b, which reads the 4D Sobol points of dimensions 0..3 at one index
     (pair 2b dimensions 0, 1; pair 2b + 1 dimensions 2, 3), shuffled by the nested index
-    shuffle keyed by (pixel, block) (block 0 unshuffled, as pair 0 of "2d") and each of the
+    shuffle keyed by (pixel, block) (block 0 unshuffled and scrambled as pair 0 of "2d":
+    the same pixel positions, bit for bit) and each of the
     four coordinates Owen-scrambled with its own key. So the 2^m samples of a pixel form a
     4D digital net in every block: a (3, m, 4)-net by Sobol's construction (t = sum of
     degrees - 1 of the polynomials x, x + 1, x^2 + x + 1, x^3 + x + 1), whose pairs (0, 1)
@@ -291,9 +292,6 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
             hashing.scramble_base2(w1, scramble, pk ^ 0x3))
 
 
-_BLOCK_TAG = 0x4D4D   # keeps the keys of 4d blocks apart from those of 2d pairs
-
-
 def _pixel_words_4d(j, pair, bits: int, scramble: str, key, pixel, base):
     """``pixel_words`` with ``layout="4d"``: pair -> (block pair >> 1, slot pair & 1).
     ``pair`` is a Python int (the slot's code alone is traced) or a JIT word inside
@@ -314,11 +312,12 @@ def _pixel_words_4d(j, pair, bits: int, scramble: str, key, pixel, base):
         return arrays.select(odd, w2, w0), arrays.select(odd, w3, w1)
 
     if scramble == "none":
-        bk = hashing.hash_words(hashing.word(block, like=j), _BLOCK_TAG, 0xD1CE)
+        bk = hashing.hash_words(hashing.word(block, like=j), 0xD1CE)
         i = hashing.padding_index(j, block, bk, bits)
         g = (hashing.word(pixel, like=j) << bits) | i
         return dims(g, full)
-    bk = hashing.hash_combine(hashing.hash_combine(key, _BLOCK_TAG), block)
+    # keyed as pair ``block`` of "2d" is: block 0's positions are "2d"'s, bit for bit
+    bk = hashing.hash_combine(key, block)
     i = hashing.padding_index(j, block, bk ^ 0x1, bits)
     w0, w1 = dims(i, bits)
     # coordinate c = 2 slot + {0, 1} of the block has its own scramble key

@@ -1,0 +1,176 @@
+"""Sobol's ``layout="4d"``: Owen-scrambled 4D Sobol blocks of two dimension pairs.
+
+The sampler contract and the sampler tests of test_sampler_contract.py and
+test_samplers.py are run again with every ``sobol`` sampler they load given
+``layout="4d"`` (their ``load`` wrapped), in scalar and llvm; then the properties of the
+layout itself: each block of a pixel's 2^m samples is a 4D net with the t claimed, its
+pair projections nets with the t claimed, blocks are decorrelated, a depth-8 path tracer
+gives independent's mean, and a bad value is refused naming the parameter and the values.
+"""
+
+import itertools
+
+import numpy as np
+import pytest
+from conftest import use_variant
+
+import test_sampler_contract as tc
+import test_samplers as ts
+from lowdisc.metrics import nets
+from lowdisc.sequences import hashing, sobol
+
+mi = pytest.importorskip("mitsuba")
+dr = pytest.importorskip("drjit")
+
+SCRAMBLES = sobol.SCRAMBLES
+
+
+@pytest.fixture
+def four_d(monkeypatch):
+    """Every sobol sampler the wrapped test modules load gets layout="4d"."""
+    for module in (tc, ts):
+        original = module.load
+
+        def load(kind, _original=original, **props):
+            if kind == "sobol":
+                props = {"layout": "4d", **props}
+            return _original(kind, **props)
+        monkeypatch.setattr(module, "load", load)
+
+
+# -- the existing contract, again with layout="4d" ----------------------------------------
+
+@pytest.mark.parametrize("variant", tc.VARIANTS)
+@pytest.mark.parametrize("scramble", SCRAMBLES)
+def test_contract_one_pixel(four_d, variant, scramble):
+    tc.test_one_pixel_driven_from_python_is_the_documented_set(variant, "sobol", scramble)
+
+
+@pytest.mark.parametrize("variant", tc.VARIANTS)
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_contract_smallest_counts(four_d, variant, n):
+    tc.test_smallest_counts(variant, "sobol", n)
+
+
+@pytest.mark.parametrize("variant", tc.VARIANTS)
+def test_contract_seed_clone_fork_and_seeds(four_d, variant):
+    tc.test_seed_from_python_restarts_the_pixel(variant, "sobol")
+    tc.test_clone_is_a_deep_copy_and_fork_is_fresh(variant, "sobol")
+    tc.test_sampler_seed_and_render_seed_are_independent(variant, "sobol")
+
+
+@pytest.mark.parametrize("scramble", SCRAMBLES)
+def test_samplers_llvm(four_d, scramble):
+    use_variant("llvm_ad_rgb")
+    ts.test_samples_in_unit_interval("sobol", scramble)
+    ts.test_pairs_are_decorrelated("sobol", scramble)
+    ts.test_same_seed_same_samples_other_seed_other("sobol", scramble)
+    ts.test_samples_inside_a_symbolic_loop_equal_those_outside("sobol", scramble)
+
+
+@pytest.mark.parametrize("m", [2, 4, 6, 8])
+def test_rendered_pairs_are_the_claimed_nets(m):
+    """Through the plugin (llvm, a wavefront of 5 pixels): slot 0 of every block (pairs
+    0, 2, 4: Sobol dimensions 0, 1) is a (0, m, 2)-net, slot 1 (dimensions 2, 3) a
+    (2, m, 2)-net, and each block a (3, m, 4)-net."""
+    use_variant("llvm_ad_rgb")
+    s = mi.load_dict({"type": "sobol", "sample_count": 2 ** m, "layout": "4d"})
+    pts = ts.pixel_pairs(s, pixels=5, pairs=6)
+    for p in range(5):
+        for k in range(6):
+            assert nets.is_net(pts[p, :, k], m, t=0 if k % 2 == 0 else min(2, m)), (p, k)
+        for b in range(3):
+            block = pts[p, :, 2 * b: 2 * b + 2].reshape(-1, 4)
+            assert nets.is_net(block, m, t=min(3, m)), (p, b)
+
+
+# -- the layout's own properties -----------------------------------------------------------
+
+def block_points(m, block, scramble="owen", key=0x1234):
+    """(2^m, 4) coordinates of block ``block`` of one pixel's 2^m samples (numpy form)."""
+    j = np.arange(2 ** m, dtype=np.uint32)
+    k = hashing.word(key)
+    a = sobol.pixel_words(j, 2 * block, 2 ** m, scramble, k, layout="4d")
+    b = sobol.pixel_words(j, 2 * block + 1, 2 ** m, scramble, k, layout="4d")
+    return np.stack([a[0], a[1], b[0], b[1]], axis=1) * 2.0 ** -32
+
+
+# t claimed: the 4D block is a (3, m, 4)-net (Sobol's t for dimensions 0..3: the degrees
+# of x, x + 1, x^2 + x + 1, x^3 + x + 1 less one, summed), the pixel pair (0, 1) a
+# (0, m, 2)-net, every other pair projection a (2, m, 2)-net (measured for m <= 10 with
+# nets.is_net: t is 1 or 2 there, 0 for some m).
+@pytest.mark.parametrize("m", range(1, 11))
+@pytest.mark.parametrize("block", [0, 1, 3])
+@pytest.mark.parametrize("key", [1, 0xBEEF])
+def test_block_is_a_4d_net_with_the_claimed_t(m, block, key):
+    x = block_points(m, block, key=key)
+    assert nets.is_net(x, m, t=min(3, m))
+    assert nets.is_net(x[:, [0, 1]], m, t=0)
+    for pair in itertools.combinations(range(4), 2):
+        assert nets.is_net(x[:, list(pair)], m, t=min(2, m)), pair
+
+
+def test_a_2d_layout_pair_one_is_a_0m2_net_where_4d_is_not():
+    """What the 4d layout gives up: its second pair (Sobol dimensions 2, 3) is not a
+    (0, m, 2)-net for every m, while every pair of the 2d layout is."""
+    m = 6
+    j = np.arange(2 ** m, dtype=np.uint32)
+    k = hashing.word(7)
+    two = np.stack(sobol.pixel_words(j, 1, 2 ** m, "owen", k, layout="2d"), 1) * 2.0 ** -32
+    assert nets.is_net(two, m, t=0)
+    worst = max(min(t for t in range(mm + 1) if nets.is_net(block_points(mm, 0)[:, 2:], mm, t))
+                for mm in range(2, 11))
+    assert worst > 0
+
+
+def test_blocks_are_decorrelated():
+    """P(x_a < 1/2 and x_b < 1/2) = 1/4 for coordinates of different blocks, over many
+    pixel keys (a block copied from another would give 1/2)."""
+    m, keys = 4, 400
+    pts = np.stack([np.concatenate([block_points(m, b, key=k) for b in range(3)], 1)
+                    for k in range(keys)]).reshape(-1, 12)
+    low = pts < 0.5
+    bound = 6 * np.sqrt(0.25 * 0.75 / len(low))
+    for a in range(12):
+        for b in range(a + 1, 12):
+            if a // 4 != b // 4:
+                assert abs(np.mean(low[:, a] & low[:, b]) - 0.25) < bound, (a, b)
+
+
+def test_default_layout_is_2d_bit_for_bit():
+    use_variant("llvm_ad_rgb")
+    a = ts.pixel_pairs(mi.load_dict({"type": "sobol", "sample_count": 16}), 8, 3)
+    b = ts.pixel_pairs(mi.load_dict({"type": "sobol", "sample_count": 16, "layout": "2d"}), 8, 3)
+    c = ts.pixel_pairs(mi.load_dict({"type": "sobol", "sample_count": 16, "layout": "4d"}), 8, 3)
+    assert np.array_equal(a, b)
+    assert np.array_equal(a[:, :, 0], c[:, :, 0])      # the same pixel positions
+    assert not np.array_equal(a[:, :, 1:], c[:, :, 1:])
+
+
+@pytest.mark.parametrize("value", ["3d", "4D", "", 4])
+def test_bad_layout_is_refused_naming_the_parameter_and_values(value):
+    use_variant("llvm_ad_rgb")
+    with pytest.raises(Exception) as err:
+        mi.load_dict({"type": "sobol", "layout": value})
+    text = str(err.value)
+    assert "layout" in text and "'2d'" in text and "'4d'" in text, text
+    with pytest.raises(ValueError, match="layout must be one of '2d', '4d'"):
+        sobol.check_layout(value)
+
+
+def test_path_tracer_depth8_unbiased_with_4d():
+    """Mean brightness of a depth-8 Cornell box under sobol 4d equals independent's within
+    a 4-sigma bound from the spread over seeds."""
+    use_variant("llvm_ad_rgb")
+    means = {}
+    for name, props in (("independent", {}), ("sobol", {"layout": "4d"})):
+        d = mi.cornell_box()
+        d["integrator"] = {"type": "path", "max_depth": 8}
+        d["sensor"]["film"]["width"] = d["sensor"]["film"]["height"] = 32
+        d["sensor"]["sampler"] = {"type": name, "sample_count": 16, **props}
+        scene = mi.load_dict(d)
+        means[name] = np.array([np.mean(np.array(mi.render(scene, seed=s))) for s in range(8)])
+        del scene
+    a, b = means["independent"], means["sobol"]
+    se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+    assert abs(a.mean() - b.mean()) < 4 * se + 1e-4 * a.mean(), (a.mean(), b.mean(), se)
