@@ -48,42 +48,9 @@ def cached_reference(out: Path, name, size, spp, renders, max_depth):
     return ref
 
 
-def table(rows, scene) -> list[str]:
-    spps = sorted({r["spp"] for r in rows if r["scene"] == scene})
-    head = "| sampler | " + " | ".join(
-        f"{n} spp: rel RMSE / x time / eq-time / bias t" for n in spps) + " |"
-    lines = [head, "|---" * (len(spps) + 1) + "|"]
-    for label in dict.fromkeys(r["sampler"] for r in rows if r["scene"] == scene):
-        cells = [label]
-        for n in spps:
-            r = next((r for r in rows if r["scene"] == scene and r["spp"] == n
-                      and r["sampler"] == label), None)
-            cells.append("-" if r is None else
-                         f"{r['rel_rmse']:.4f} / {r['time_ratio']:.2f} / "
-                         f"{r['eq_time_rel_rmse']:.4f} / {r['bias_t']:+.1f}"
-                         + (f" ({r['spp_rendered']})" if r["spp_rendered"] != n else ""))
-        lines.append("| " + " | ".join(cells) + " |")
-    return lines
-
-
-def verdict(rows, default="sobol") -> list[str]:
-    """The issue's targets, per scene and spp: the default sampler's equal-time error over
-    the best of Mitsuba's, and its bias."""
-    out = ["| scene | spp | default eq-time / best Mitsuba eq-time (which) | <= 0.8? | "
-           "default bias t | unbiased (|t| < 3)? |", "|---|---|---|---|---|---|"]
-    for scene in dict.fromkeys(r["scene"] for r in rows):
-        for n in sorted({r["spp"] for r in rows if r["scene"] == scene}):
-            here = [r for r in rows if r["scene"] == scene and r["spp"] == n]
-            d = next((r for r in here if r["sampler"] == default), None)
-            m = [r for r in here if r["sampler"] in bs.MITSUBA_LABELS]
-            if d is None or not m:
-                continue
-            best = min(m, key=lambda r: r["eq_time_rel_rmse"])
-            q = d["eq_time_rel_rmse"] / best["eq_time_rel_rmse"]
-            out.append(f"| {scene} | {n} | {q:.2f} ({best['sampler']}) | "
-                       f"{'yes' if q <= 0.8 else 'no'} | {d['bias_t']:+.1f} | "
-                       f"{'yes' if abs(d['bias_t']) < 3 else 'no'} |")
-    return out
+def markdown(header, rows) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"] + \
+        ["| " + " | ".join(map(str, r)) + " |" for r in rows]
 
 
 def main(argv=None):
@@ -145,8 +112,9 @@ def main(argv=None):
              "/ time over independent's (paired median) / relative RMSE at equal time / "
              "bias t-statistic; (n): the spp a sampler rounded to.", ""]
     for scene in dict.fromkeys(r["scene"] for r in rows):
-        lines += [f"### {scene}: {bs.SCENES[scene].about}", ""] + table(rows, scene) + [""]
-    lines += ["### Targets (default sampler: sobol)", ""] + verdict(rows)
+        lines += [f"### {scene}: {bs.SCENES[scene].about}", ""] + \
+            markdown(*bs.table(rows, scene)) + [""]
+    lines += ["### Targets (default sampler: sobol)", ""] + markdown(*bs.verdict(rows))
     (out / "bench_scenes.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote {out / 'bench_scenes.md'}")

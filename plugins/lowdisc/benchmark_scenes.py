@@ -222,3 +222,43 @@ def compare(name: str, size: int, spp: int, samplers, seeds: int, ref: Reference
                      "eq_time_rel_rmse": sc["rel_rmse"] * math.sqrt(ratio),
                      "ref_renders": ref.renders, "ref_spp": ref.spp})
     return rows
+
+
+def table(rows, scene) -> tuple[list, list]:
+    """(header, rows) of the table of ``scene``: per sampler and spp, relative RMSE / time
+    over independent's / relative RMSE at equal time / bias t, and the spp rendered where
+    a sampler rounded it."""
+    mine = [r for r in rows if r["scene"] == scene]
+    spps = sorted({r["spp"] for r in mine})
+    header = ["sampler"] + [f"{n} spp: rel RMSE / x time / eq-time / bias t" for n in spps]
+    out = []
+    for label in dict.fromkeys(r["sampler"] for r in mine):
+        cells = [label]
+        for n in spps:
+            r = next((r for r in mine if r["spp"] == n and r["sampler"] == label), None)
+            cells.append("-" if r is None else
+                         f"{r['rel_rmse']:.4f} / {r['time_ratio']:.2f} / "
+                         f"{r['eq_time_rel_rmse']:.4f} / {r['bias_t']:+.1f}"
+                         + (f" ({r['spp_rendered']})" if r["spp_rendered"] != n else ""))
+        out.append(cells)
+    return header, out
+
+
+def verdict(rows, default: str = "sobol") -> tuple[list, list]:
+    """(header, rows): the issue's targets per scene and spp, i.e. the default sampler's
+    equal-time error over the best of Mitsuba's, and its bias t-statistic."""
+    header = ["scene", "spp", "default eq-time / best Mitsuba eq-time (which)", "<= 0.8?",
+              "default bias t", "unbiased (abs t < 3)?"]
+    out = []
+    for scene in dict.fromkeys(r["scene"] for r in rows):
+        for n in sorted({r["spp"] for r in rows if r["scene"] == scene}):
+            here = [r for r in rows if r["scene"] == scene and r["spp"] == n]
+            d = next((r for r in here if r["sampler"] == default), None)
+            m = [r for r in here if r["sampler"] in MITSUBA_LABELS]
+            if d is None or not m:
+                continue
+            best = min(m, key=lambda r: r["eq_time_rel_rmse"])
+            q = d["eq_time_rel_rmse"] / best["eq_time_rel_rmse"]
+            out.append([scene, n, f"{q:.2f} ({best['sampler']})", "yes" if q <= 0.8 else "no",
+                        f"{d['bias_t']:+.1f}", "yes" if abs(d["bias_t"]) < 3 else "no"])
+    return header, out

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 from typing import Callable
 
 # The parts in report and run order, by the module that defines each one's PART.
-_MODULES = ("part_patterns", "part_curves", "part_lights", "part_adaptive", "part_lookup_tables")
+_MODULES = ("part_patterns", "part_curves", "part_lights", "part_adaptive", "part_lookup_tables",
+            "part_scenes")
 
 
 @dataclass(frozen=True)

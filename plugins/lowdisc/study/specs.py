@@ -65,7 +65,11 @@ class SamplerSpec:
         that extend (sobol, gfsr, halton): the error estimate needs randomised replicates
         and every round continues each pixel's sequence. tables: lowdisc samplers with a
         look-up table form (randomised halton has none: its scrambles permute digits).
+        scenes: the samplers of the path-traced benchmark (``benchmark_scenes.SAMPLERS``).
         """
+        if part == "scenes":
+            from .. import benchmark_scenes
+            return self.label in benchmark_scenes.SAMPLERS
         if part in ("patterns", "curves", "lights"):
             return True
         if not self.lowdisc:
@@ -110,7 +114,9 @@ RECOMMENDED = tuple(SamplerSpec(k, k) for k in sequences.SAMPLER_NAMES)
 MITSUBA = tuple(SamplerSpec(k, k, (), None, "mitsuba") for k in ("multijitter", "orthogonal",
                                                                   "ldsampler"))
 ALL = PAPER + RECOMMENDED + MITSUBA
-EXTRA = (SamplerSpec("halton-none", "halton", (("scramble", "none"),), None, "lowdisc"),)
+EXTRA = (SamplerSpec("halton-none", "halton", (("scramble", "none"),), None, "lowdisc"),
+         SamplerSpec("sobol-2d", "sobol", (("layout", "2d"),), None, "lowdisc"),
+         SamplerSpec("sobol-4d", "sobol", (("layout", "4d"),), None, "lowdisc"))
 BY_LABEL = {s.label: s for s in ALL + EXTRA}
 
 
@@ -157,7 +163,15 @@ class StudyConfig:
     table_samplers: tuple = ("sobol", "sobol-none", "lattice", "hammersley", "halton-none",
                              "gfsr")
     table_spp: tuple = (16, 64, 256)
-    parts: tuple = ("patterns", "curves", "lights", "adaptive", "tables")
+    # path-traced scenes (part "scenes"); the quick study renders two small ones
+    scene_scenes: tuple = ("cornell", "rough_dielectric")
+    scene_size: int = 32
+    scene_spp: tuple = (16,)
+    scene_samplers: tuple = ("sobol", "sobol-4d", "independent", "multijitter", "ldsampler")
+    scene_seeds: int = 4
+    scene_ref_renders: int = 4
+    scene_ref_spp: int = 256
+    parts: tuple = ("patterns", "curves", "lights", "adaptive", "tables", "scenes")
 
     @classmethod
     def quick(cls) -> "StudyConfig":
@@ -173,4 +187,11 @@ class StudyConfig:
                    generation_lanes=1 << 24, adaptive_size=256,
                    adaptive_samplers=("sobol", "halton", "gfsr"),
                    adaptive_uniform_spp=(8, 16, 32, 64, 128, 256, 512),
-                   adaptive_targets=(0.02, 0.01, 0.005, 0.002, 0.001), adaptive_max_spp=1024)
+                   adaptive_targets=(0.02, 0.01, 0.005, 0.002, 0.001), adaptive_max_spp=1024,
+                   scene_scenes=("cornell", "rough_dielectric", "rough_conductor",
+                                 "env_textured", "thin_lens", "glossy_small_light"),
+                   scene_size=64, scene_spp=(16, 64, 256),
+                   scene_samplers=("sobol", "sobol-2d", "sobol-4d", "halton", "lattice",
+                                   "hammersley", "independent", "stratified", "multijitter",
+                                   "ldsampler", "orthogonal"),
+                   scene_seeds=6, scene_ref_renders=8, scene_ref_spp=1024)
