@@ -62,7 +62,8 @@ def main(argv=None):
     ap.add_argument("--ref-renders", type=int, default=8)
     ap.add_argument("--ref-spp", type=int, default=1024)
     ap.add_argument("--max-depth", type=int, default=8)
-    ap.add_argument("--samplers", default=",".join(bs.SAMPLERS))
+    # sobol-2d is left out by default: it is sobol's default layout, the same images
+    ap.add_argument("--samplers", default=",".join(s for s in bs.SAMPLERS if s != "sobol-2d"))
     ap.add_argument("--variant", default=None, help="backend, e.g. llvm_ad_rgb (the colour "
                     "is each scene's)")
     ap.add_argument("--out", default="results/bench_scenes")

@@ -133,7 +133,7 @@ def test_part_without_a_scene_is_an_error(tmp_path, capsys, study):
 def test_without_parts_a_part_left_with_nothing_is_left_out_with_a_note(tmp_path, capsys,
                                                                          study):
     config, err = accepted(["--samplers", "stratified"], tmp_path, capsys, study)
-    assert config.parts == ("patterns", "curves", "lights")
+    assert config.parts == ("patterns", "curves", "lights", "scenes")
     notes = err.strip().splitlines()
     assert len(notes) == 2 and all(n.startswith("lowdisc: note: leaving out the ")
                                    for n in notes), err
@@ -183,7 +183,7 @@ def test_out_of_range_values_are_refused_up_front(tmp_path, capsys, study, args,
 @pytest.mark.parametrize("args", [[], ["--full"]])
 def test_the_built_in_sizes_pass_the_bounds(tmp_path, capsys, study, args):
     config, err = accepted(args, tmp_path, capsys, study)
-    assert config.parts == ("patterns", "curves", "lights", "adaptive", "tables")
+    assert config.parts == ("patterns", "curves", "lights", "adaptive", "tables", "scenes")
     assert "note" not in err
 
 
