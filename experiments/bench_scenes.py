@@ -53,6 +53,20 @@ def markdown(header, rows) -> list[str]:
         ["| " + " | ".join(map(str, r)) + " |" for r in rows]
 
 
+def report_lines(rows, where: str) -> list[str]:
+    lines = [f"{where}. Cells: relative RMSE (reference noise subtracted) / time over "
+             "independent's (paired median over rounds) / relative RMSE at equal time / bias "
+             "t-statistic; (n): the spp a sampler rounded to.", ""]
+    for scene in dict.fromkeys(r["scene"] for r in rows):
+        r0 = next(r for r in rows if r["scene"] == scene)
+        lines += [f"### {scene}: {bs.SCENES[scene].about}", "",
+                  f"{r0['size']}x{r0['size']}, max_depth {r0['max_depth']}, {r0['seeds']} "
+                  f"seeds, {r0.get('variant', '')}; reference: {r0['ref_renders']} independent "
+                  f"renders of {r0['ref_spp']} spp.", ""] + \
+            markdown(*bs.table(rows, scene)) + [""]
+    return lines + ["### Targets (default sampler: sobol)", ""] + markdown(*bs.verdict(rows))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenes", default=",".join(bs.SCENES))
@@ -67,7 +81,18 @@ def main(argv=None):
     ap.add_argument("--variant", default=None, help="backend, e.g. llvm_ad_rgb (the colour "
                     "is each scene's)")
     ap.add_argument("--out", default="results/bench_scenes")
+    ap.add_argument("--from-json", nargs="+", default=None, metavar="JSON",
+                    help="write the tables from the rows of these bench_scenes.json files "
+                         "(e.g. a run cut short) instead of rendering")
     args = ap.parse_args(argv)
+    if args.from_json:
+        rows = [r for p in args.from_json for r in json.loads(Path(p).read_text())["rows"]]
+        lines = report_lines(rows, "rows of " + ", ".join(args.from_json))
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "bench_scenes.md").write_text("\n".join(lines) + "\n")
+        print("\n".join(lines))
+        return
     scenes = args.scenes.split(",")
     for s in scenes:
         if s not in bs.SCENES:
@@ -107,15 +132,7 @@ def main(argv=None):
               f"{__import__('os').cpu_count()} CPUs), mitsuba {mi.__version__}"
     (out / "bench_scenes.json").write_text(json.dumps({"machine": machine, "args": vars(args),
                                                        "rows": rows}, indent=1))
-    lines = [f"Machine: {machine}. {args.size}x{args.size}, max_depth {args.max_depth}, "
-             f"{args.seeds} seeds; references: {args.ref_renders} independent renders of "
-             f"{args.ref_spp} spp, their noise subtracted from the MSE. Cells: relative RMSE "
-             "/ time over independent's (paired median) / relative RMSE at equal time / "
-             "bias t-statistic; (n): the spp a sampler rounded to.", ""]
-    for scene in dict.fromkeys(r["scene"] for r in rows):
-        lines += [f"### {scene}: {bs.SCENES[scene].about}", ""] + \
-            markdown(*bs.table(rows, scene)) + [""]
-    lines += ["### Targets (default sampler: sobol)", ""] + markdown(*bs.verdict(rows))
+    lines = report_lines(rows, f"Machine: {machine}")
     (out / "bench_scenes.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote {out / 'bench_scenes.md'}")
