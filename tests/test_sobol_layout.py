@@ -174,3 +174,13 @@ def test_path_tracer_depth8_unbiased_with_4d():
     a, b = means["independent"], means["sobol"]
     se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
     assert abs(a.mean() - b.mean()) < 4 * se + 1e-4 * a.mean(), (a.mean(), b.mean(), se)
+
+
+def test_table_gives_the_same_samples_with_4d():
+    """The look-up table serves dimensions 0, 1 of every block; 2, 3 are computed: the
+    samples are bit-identical to those generated on the fly. (Rendered images may differ
+    in the last bit, in both layouts: the two kernels are compiled differently.)"""
+    use_variant("llvm_ad_rgb")
+    pts = [ts.pixel_pairs(mi.load_dict({"type": "sobol", "sample_count": 64, "layout": "4d",
+                                        "table": table}), 8, 6) for table in (False, True)]
+    assert np.array_equal(pts[0], pts[1])
