@@ -47,14 +47,17 @@ def test_solid_angle_sampling_beats_area_sampling_under_a_large_light():
     assert err["solid_angle"] < 0.7 * err["area"], err
 
 
-def assert_same_mean_as_direct(make_scene, strategies=("solid_angle", "area")):
+def assert_same_mean_as_direct(make_scene, strategies=("solid_angle", "area"), mis=None):
     """Image means under each of ``strategies`` (solid-angle and area sampling) and
     Mitsuba's `direct` agree within 4 combined standard errors over seeds.
-    ``make_scene(light_sampling)``."""
+    ``make_scene(light_sampling)``; ``mis``: the heuristic (default: the integrator's)."""
     means = {}
     for name in strategies + ("direct",):
         sc = make_scene("area" if name == "direct" else name)
         extra = {"integrator": mi.load_dict({"type": "direct"})} if name == "direct" else {}
+        if mis is not None and name != "direct":
+            extra = {"integrator": mi.load_dict({"type": "lowdisc_direct", "mis": mis,
+                                                 "light_sampling": name})}
         means[name] = np.array([np.mean(np.array(mi.render(sc, seed=s, **extra)))
                                 for s in range(6)])
     base = means["direct"]
@@ -226,3 +229,97 @@ def test_bad_light_sampling_value_lists_the_allowed_values():
     text = " ".join(exception_messages(info.value))
     for allowed in ("'solid_angle'", "'projected_solid_angle'", "'area'"):
         assert allowed in text, text
+
+
+MIS = ("power", "balance", "max")
+
+
+@pytest.mark.parametrize("mis", MIS)
+@pytest.mark.parametrize("strategy", ["solid_angle", "projected_solid_angle"])
+def test_every_mis_heuristic_converges_to_lamberts_formula(strategy, mis):
+    """Each heuristic's weights sum to 1: under the large triangle the mean over 8 seeds of
+    16 spp renders is within the confidence bound of the exact pixel values (per pixel 7
+    standard errors, the image mean 4), no NaN."""
+    from lowdisc.mitsuba_plugins.scenes import plane_light_reference
+    sc = load("plane_large_triangle", "mono", sampler="independent", spp=16, width=16,
+              height=16, light_sampling=strategy)
+    ref = plane_light_reference(sc)
+    integrator = mi.load_dict({"type": "lowdisc_direct", "light_sampling": strategy,
+                               "mis": mis})
+    imgs = np.array([np.array(mi.render(sc, seed=s, integrator=integrator))[..., 0]
+                     for s in range(8)], dtype=np.float64)
+    assert np.isfinite(imgs).all()
+    err = imgs.mean(axis=0) - ref
+    se = np.maximum(imgs.std(axis=0, ddof=1) / np.sqrt(8), 1e-6 * ref)
+    assert np.all(np.abs(err) < 7 * se), (strategy, mis, np.max(np.abs(err) / se))
+    assert abs(err.mean()) < 4 * np.sqrt(np.mean(se ** 2) / err.size) + 1e-6 * ref.mean()
+
+
+@pytest.mark.parametrize("mis", MIS)
+@pytest.mark.parametrize("scene", ["cornell_triangle", "cornell_box"])
+def test_every_mis_heuristic_matches_mitsubas_direct(scene, mis):
+    """Every heuristic, with solid-angle, projected-solid-angle and area sampling, has the
+    expected image of Mitsuba's direct (receivers of every orientation, walls whose horizon
+    the light crosses, BSDF-only directions)."""
+    assert_same_mean_as_direct(
+        lambda strategy: load(scene, "rgb", sampler="independent", spp=64, width=24,
+                              height=24, light_sampling=strategy),
+        ("solid_angle", "projected_solid_angle", "area"), mis=mis)
+
+
+def test_max_heuristic_keeps_psa_zero_variance():
+    """PSA sampling with the maximum heuristic under the large triangle (an unoccluded
+    diffuse receiver): every light sample is the exact irradiance and BSDF samples get
+    weight 0, so a pixel's value across seeds varies only by its Sobol pixel positions
+    (below 2% relative in every pixel at 16 spp); with the power heuristic the BSDF
+    samples' hit-or-miss noise stays in, and the same bound fails."""
+    sc = load("plane_large_triangle", "mono", sampler="sobol", spp=16, width=16,
+              height=16, light_sampling="projected_solid_angle")
+    spread = {}
+    for mis in ("max", "power"):
+        integrator = mi.load_dict({"type": "lowdisc_direct",
+                                   "light_sampling": "projected_solid_angle", "mis": mis})
+        imgs = np.array([np.array(mi.render(sc, seed=s, integrator=integrator))[..., 0]
+                         for s in range(1, 5)], dtype=np.float64)
+        assert np.isfinite(imgs).all()
+        spread[mis] = float(np.max(imgs.std(axis=0, ddof=1) / imgs.mean(axis=0)))
+    assert spread["max"] < 0.02 < spread["power"], spread
+
+
+def test_mis_defaults_and_bad_values():
+    """max is the default with projected_solid_angle, power otherwise; a bad value is one
+    error naming the parameter and the allowed values."""
+    use_variant(jit_variant("rgb"))
+    from lowdisc.mitsuba_plugins import register
+    register()
+    for strategy, expected in (("projected_solid_angle", "max"), ("solid_angle", "power"),
+                               ("area", "power")):
+        text = str(mi.load_dict({"type": "lowdisc_direct", "light_sampling": strategy}))
+        assert f"mis={expected!r}" in text, text
+    for bad in ("Max", "cutoff", 1):
+        with pytest.raises(Exception) as info:
+            mi.load_dict({"type": "lowdisc_direct", "mis": bad})
+        text = " ".join(exception_messages(info.value))
+        assert "mis must be one of" in text, text
+        for allowed in MIS:
+            assert repr(allowed) in text, text
+
+
+def test_textured_emitter_error_names_every_shape_strategy():
+    """Both shape strategies need uniform radiance; the error names both, and the fix."""
+    use_variant(jit_variant("rgb"))
+    from lowdisc.mitsuba_plugins import register
+    register()
+    for strategy in ("solid_angle", "projected_solid_angle"):
+        scene = mi.load_dict({
+            "type": "scene",
+            "integrator": {"type": "lowdisc_direct", "light_sampling": strategy},
+            "sensor": {"type": "perspective",
+                       "film": {"type": "hdrfilm", "width": 4, "height": 4}},
+            "light": {"type": "rectangle", "emitter": {
+                "type": "area", "radiance": {"type": "checkerboard"}}}})
+        with pytest.raises(Exception) as info:
+            mi.render(scene)
+        text = " ".join(exception_messages(info.value))
+        assert "'solid_angle' and 'projected_solid_angle' need a uniform" in text, text
+        assert "light_sampling='area'" in text, text

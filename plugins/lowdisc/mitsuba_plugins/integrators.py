@@ -3,7 +3,8 @@
 Mitsuba 3 samples triangle and rectangle emitters by area. This integrator samples them by
 solid angle instead (Arvo 1995 for triangles, Urena et al. 2013 for rectangles, both in
 ``lowdisc.sampling``), driven by the scene's sampler, and combines light and BSDF
-sampling by multiple importance sampling (power heuristic), like Mitsuba's ``direct``.
+sampling by multiple importance sampling (the power heuristic by default, like Mitsuba's
+``direct``; the maximum heuristic by default with projected-solid-angle sampling).
 
 Parameters:
 
@@ -22,6 +23,12 @@ Parameters:
   integrator knows of each shape is its record in ``sampling.light_shapes`` (the shapes
   it takes, sampler, solid angle, trusted range, densities); it traces the records of
   the shapes a scene has and selects per lane by kind, so a new shape is a new record.
+- ``mis``: the MIS heuristic, ``"power"``, ``"balance"`` or ``"max"`` (Veach's maximum
+  heuristic: the whole weight to the technique of larger n_i p_i). Default ``"max"`` with
+  ``"projected_solid_angle"``, ``"power"`` otherwise: PSA's density cos / PSA exceeds a
+  diffuse BSDF's cos / pi everywhere on the light, so ``max`` keeps the light estimate's
+  zero variance, which the power heuristic spoils with the BSDF samples' hit-or-miss
+  noise (measured in docs/design.md). All three are unbiased.
 - ``emitter_samples``, ``bsdf_samples`` (default 1 each), ``hide_emitters`` (default
   false): as in Mitsuba's ``direct``; both 0 renders only the emission seen directly,
   drawing nothing from the sampler but the camera sample (what the pattern scenes need:
@@ -45,6 +52,7 @@ from ..tracing import render_guard
 
 LIGHT_SAMPLING = ("solid_angle", "projected_solid_angle", "area")
 SHAPE_SAMPLING = ("solid_angle", "projected_solid_angle")   # read the light-shape records
+_SHAPE_SAMPLING_NAMES = " and ".join(map(repr, SHAPE_SAMPLING))   # for error messages
 
 # sample() unrolls its light and BSDF loops into the traced kernel: each sample adds its
 # code (measured on 2 cores, llvm: about 0.15 s of tracing and compilation per light + BSDF
@@ -56,10 +64,29 @@ TECHNIQUE_SAMPLES_NOTE = (" (per camera sample: the loops are unrolled into the 
                           "emission seen directly)")
 
 
-def _mis(a, b):
+MIS_HEURISTICS = ("power", "balance", "max")
+# The default heuristic per light_sampling (measured: experiments/psa_lights.py, see
+# docs/design.md). PSA's light density cos / PSA is proportional to a diffuse BSDF's
+# cos / pi and larger (PSA <= pi): the maximum heuristic gives the light sample the whole
+# weight there, so the estimate keeps PSA's zero variance, where the power heuristic
+# mixes in the BSDF samples' hit-or-miss noise.
+DEFAULT_MIS = {"solid_angle": "power", "projected_solid_angle": "max", "area": "power"}
+
+
+def _mis(heuristic, own, other, own_is_light):
+    """MIS weight of a sample of the technique with (count-scaled) density ``own``
+    against the other technique's ``other`` (Veach 1997). Each heuristic's two weights
+    sum to 1 wherever either density is positive: ``max`` gives 1 to the larger density,
+    ties to the light technique (``own_is_light``), so exactly one of the two gets it."""
     import drjit as dr
-    a2, b2 = a * a, b * b
-    return dr.select(a2 > 0, a2 / (a2 + b2), 0.0)
+    if heuristic == "max":
+        wins = (own >= other) if own_is_light else (own > other)
+        return dr.select((own > 0) & wins, 1.0, 0.0)
+    if heuristic == "balance":
+        a, b = own, other
+    else:
+        a, b = own * own, other * other
+    return dr.select(a > 0, a / (a + b), 0.0)
 
 
 def extract_light_primitives(scene) -> dict:
@@ -82,8 +109,8 @@ def extract_light_primitives(scene) -> dict:
         others = sorted({e.class_name() for e in emitters}
                         - {s.emitter().class_name() for s in lit})
         raise ValueError(
-            "lowdisc_direct: light_sampling='solid_angle' supports area emitters on "
-            f"{light_shapes.supported()}; this scene also has emitters without a shape "
+            f"lowdisc_direct: light_sampling={_SHAPE_SAMPLING_NAMES} support area emitters "
+            f"on {light_shapes.supported()}; this scene also has emitters without a shape "
             f"({', '.join(others) or 'e.g. environment or point lights'}); use "
             "light_sampling='area'")
     kinds, p0s, e1s, e2s, probs, ids, normals = [], [], [], [], [], [], []
@@ -94,7 +121,8 @@ def extract_light_primitives(scene) -> dict:
         record = light_shapes.claiming(shape)
         if record is None:
             raise ValueError(
-                "lowdisc_direct: light_sampling='solid_angle' supports area emitters on "
+                f"lowdisc_direct: light_sampling={_SHAPE_SAMPLING_NAMES} support area "
+                f"emitters on "
                 f"{light_shapes.supported()}, not on {shape.id() or 'a shape'} of type "
                 f"{mi.ShapeType(int(shape.shape_type())).name} (use light_sampling='area')")
         _require_uniform_radiance(shape)
@@ -127,9 +155,9 @@ def _require_uniform_radiance(shape) -> None:
     uniform = {"radiance.value"}, {"radiance.values", "radiance.wavelengths"}
     if keys and set(keys) not in uniform:
         raise ValueError(
-            f"lowdisc_direct: light_sampling='solid_angle' needs a uniform (not textured) "
-            f"radiance on emitter shape {shape.id()!r}; use light_sampling='area' for "
-            "textured emitters")
+            f"lowdisc_direct: light_sampling={_SHAPE_SAMPLING_NAMES} need a uniform (not "
+            f"textured) radiance on emitter shape {shape.id()!r}; use light_sampling='area' "
+            "for textured emitters")
 
 
 def make_integrator_class():
@@ -155,6 +183,10 @@ def make_integrator_class():
             counts = [check_int(get(key, 1), f"lowdisc_direct: {key}", 0,
                                 MAX_TECHNIQUE_SAMPLES, what=TECHNIQUE_SAMPLES_NOTE)
                       for key in ("emitter_samples", "bsdf_samples")]
+            mis = get("mis", DEFAULT_MIS[light_sampling])
+            if not isinstance(mis, str) or mis not in MIS_HEURISTICS:
+                raise ValueError(f"lowdisc_direct: mis must be one of "
+                                 f"{', '.join(map(repr, MIS_HEURISTICS))}; got {mis!r}")
             hide_emitters = get("hide_emitters", False)
             if not isinstance(hide_emitters, bool):
                 raise ValueError(f"lowdisc_direct: hide_emitters must be a boolean, got "
@@ -163,6 +195,7 @@ def make_integrator_class():
             self.light_sampling = light_sampling
             self.emitter_samples, self.bsdf_samples = counts
             self.hide_emitters = hide_emitters
+            self.mis = mis
             if (self.light_sampling in SHAPE_SAMPLING and self.emitter_samples + self.bsdf_samples
                     and not dr.is_jit_v(mi.Float)):
                 # a scalar variant calls sample() once per sample: the light table would be
@@ -309,8 +342,9 @@ def make_integrator_class():
                       else None)
             smooth = valid & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
 
-            # Multi-sample MIS (Veach 1997) with the power heuristic: a sample of technique
-            # i weighs (n_i p_i)^2 / sum_k (n_k p_k)^2 and counts 1/n_i.
+            # Multi-sample MIS (Veach 1997): a sample of technique i weighs w_i(n_i p_i,
+            # n_k p_k) (power: (n_i p_i)^2 / sum_k (n_k p_k)^2; balance: n_i p_i / sum;
+            # max: 1 for the larger n_i p_i) and counts 1/n_i.
             for _ in range(n_em):
                 if lights is not None:
                     weight, pdf, direction, ok = self._sample_light(scene, lights, si, sampler,
@@ -320,7 +354,8 @@ def make_integrator_class():
                                                                 True, smooth)
                     pdf, direction, ok = ds.pdf, ds.d, smooth & (ds.pdf != 0)
                 f, f_pdf = bsdf.eval_pdf(ctx, si, si.to_local(direction), ok)
-                w = _mis(pdf * n_em, f_pdf * n_bs) if n_bs else mi.Float(1.0)
+                w = (_mis(self.mis, pdf * n_em, f_pdf * n_bs, True) if n_bs
+                     else mi.Float(1.0))
                 if lights is None:
                     # BSDF sampling never hits a point, spot or directional light: the
                     # light sample carries it alone (weight 1), as in Mitsuba's direct.
@@ -347,7 +382,8 @@ def make_integrator_class():
                     else:
                         ds = mi.DirectionSample3f(scene, hit, si)
                         lpdf = scene.pdf_emitter_direction(si, ds, has_em & ~delta)
-                    w = dr.select(delta, 1.0, _mis(bs.pdf * n_bs, lpdf * n_em))
+                    w = dr.select(delta, 1.0, _mis(self.mis, bs.pdf * n_bs, lpdf * n_em,
+                                                   False))
                 result += dr.select(has_em, bsdf_weight * radiance * (w / n_bs), 0.0)
             return result, valid, []
 
@@ -356,7 +392,8 @@ def make_integrator_class():
 
         def to_string(self):
             return (f"lowdisc_direct[light_sampling={self.light_sampling!r}, "
-                    f"emitter_samples={self.emitter_samples}, bsdf_samples={self.bsdf_samples}]")
+                    f"mis={self.mis!r}, emitter_samples={self.emitter_samples}, "
+                    f"bsdf_samples={self.bsdf_samples}]")
 
     return DirectIntegrator
 
