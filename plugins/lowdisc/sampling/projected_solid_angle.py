@@ -57,8 +57,9 @@ MAX_PSA_F32 = math.pi * (1.0 - 1e-4)
 MIN_PSA_F64 = 1e-12
 MAX_PSA_F64 = math.pi * (1.0 - 1e-10)
 
-ITERATIONS_F32 = 16      # Newton/bisection steps for phi (measured: see the tests)
+ITERATIONS_F32 = 12      # Newton/bisection steps for phi (measured: see design.md)
 ITERATIONS_F64 = 24
+GUESS_NODES = 8          # trapezoid nodes of the initial guess (initial_phi)
 
 _TWO_PI = 2.0 * math.pi
 
@@ -121,10 +122,15 @@ class _Polygon:
         self.g = [_cross(w[k], w[(k + 1) % count]) for k in range(count)]
         self.det = det
 
-        # Sutherland-Hodgman against z >= 0, two slots per input vertex (the vertex if
-        # above, the crossing of its outgoing edge if any), gaps filled by repeating the
-        # previous point; two passes so the first slots repeat the last point emitted.
-        slots = []
+        # Clipping to z >= 0 edge by edge (Sutherland-Hodgman, without compaction): edge
+        # k keeps its part above the horizon, [a or its crossing, b or its crossing]
+        # (empty, a repeated point, when both ends are below), and each exit crossing is
+        # joined to the next entry crossing by a horizon edge. A convex polygon has one
+        # exit, but rounding can make a polygon lying in the receiver's plane alternate
+        # (a ceiling next to its light), so there are count // 2 horizon slots: N + 1
+        # edges for a triangle, N + 2 for a rectangle, instead of 2N slots.
+        zero_v = tuple(_zero_like(w[0][i]) for i in range(3))
+        cuts, exits, entries, clipped, real = [], [], [], [], []
         for k in range(count):
             a, b = w[k], w[(k + 1) % count]
             above_a, above_b = a[2] > 0, b[2] > 0
@@ -132,23 +138,39 @@ class _Polygon:
             den = a[2] - b[2]
             t = vm.select(crosses, a[2] / vm.select(crosses, den, 1.0), 0.0)
             cut = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), _zero_like(a[2]))
-            slots.append((above_a, a))
-            slots.append((crosses, cut))
-        last = tuple(_zero_like(w[0][i]) for i in range(3))
-        chain = []
-        for pass_ in range(2):
-            for emit, point in slots:
-                last = _sel(emit, point, last)
-                if pass_ == 1:
-                    chain.append(last)
-        self.chain = chain
-        m = len(chain)
+            cuts.append(cut)
+            exits.append(above_a & ~above_b)
+            entries.append(~above_a & above_b)
+            clipped.append((_sel(above_a, a, cut), _sel(above_b, b, cut)))
+            real.append(above_a | above_b)      # else a repeated point off the polygon
+        slots = count // 2
+        total_exits = _zero_like(w[0][0])
+        for e in exits:
+            total_exits = total_exits + vm.select(e, 1.0, 0.0)
+        h_start = [zero_v] * slots
+        h_end = [zero_v] * slots
+        seen = _zero_like(total_exits)
+        slot_of_exit = []
+        for k in range(count):
+            # an entry closes the horizon edge of the exit before it (cyclically)
+            closes = vm.select(seen > 0, seen - 1.0, total_exits - 1.0)
+            for j in range(slots):
+                h_end[j] = _sel(entries[k] & (closes == j), cuts[k], h_end[j])
+                h_start[j] = _sel(exits[k] & (seen == j), cuts[k], h_start[j])
+            slot_of_exit.append(seen)
+            seen = seen + vm.select(exits[k], 1.0, 0.0)
+        # the chain's order: edge k, then (if it exits) its horizon edge
+        # the edges: the N clipped ones, then the horizon slots (in the chain, slot j
+        # follows the edge of the j-th exit: see the cumulative azimuths below)
+        edges = clipped + list(zip(h_start, h_end))
+        real += [total_exits > j for j in range(slots)]
+        self.edges = edges
+        m = len(edges)
 
-        # per edge of the chain: great-circle normal h, Lambert weight c = h_z / (2|h|),
-        # full arc angle, azimuth step (h_z is the xy cross product: the step's sign)
+        # per edge: great-circle normal h, Lambert weight c = h_z / (2|h|), full arc
+        # angle, azimuth step (h_z is the xy cross product: the step's sign)
         self.h, self.c, self.theta, self.step = [], [], [], []
-        for j in range(m):
-            p, q = chain[j], chain[(j + 1) % m]
+        for p, q in edges:
             h = _cross(p, q)
             hl = _norm(h)
             self.h.append(h)
@@ -160,58 +182,82 @@ class _Polygon:
         # inside: it is on that edge), which fixes it.
         zero = _zero_like(self.c[0])
         degenerate = [(h[2] == 0) & (p[0] * q[0] + p[1] * q[1] < 0)
-                      for h, p, q in zip(self.h, chain, chain[1:] + chain[:1])]
+                      for h, (p, q) in zip(self.h, edges)]
         others = zero
-        for d, s in zip(degenerate, self.step):
-            others = others + vm.select(d, 0.0, s)
-        self.step = [vm.select(d, -others, s) for d, s in zip(degenerate, self.step)]
+        for d, st in zip(degenerate, self.step):
+            others = others + vm.select(d, 0.0, st)
+        self.step = [vm.select(d, -others, st) for d, st in zip(degenerate, self.step)]
 
         self.psa = zero
         for c, th in zip(self.c, self.theta):
             self.psa = self.psa + c * th
         self.psa = vm.maximum(self.psa, 0.0)
 
-        # unwrapped azimuths: cumulative steps, anchored at the chain point farthest from
-        # the zenith (whose absolute azimuth is best defined)
-        cum, acc = [], zero
-        for s in self.step:
-            cum.append(acc)
-            acc = acc + s
-        cum.append(acc)
+        # unwrapped azimuths of each edge's start: cumulative steps in chain order (edge
+        # k, then the horizon edge its exit starts, if any)
+        start = [zero] * m
+        acc = zero
+        for k in range(count):
+            start[k] = acc
+            acc = acc + self.step[k]
+            for j in range(slots):
+                here = exits[k] & (slot_of_exit[k] == j)
+                start[count + j] = vm.select(here, acc, start[count + j])
+                acc = acc + vm.select(here, self.step[count + j], 0.0)
+        # anchored at the chain point farthest from the zenith (whose absolute azimuth is
+        # best defined)
         best_r2, anchor, anchor_cum = zero - 1.0, zero, zero
         for j in range(m):
-            p = chain[j]
+            p = edges[j][0]
             r2 = p[0] * p[0] + p[1] * p[1]
-            better = r2 > best_r2
+            better = real[j] & (r2 > best_r2)
             best_r2 = vm.select(better, r2, best_r2)
             anchor = vm.select(better, vm.atan2(p[1], p[0]), anchor)
-            anchor_cum = vm.select(better, cum[j], anchor_cum)
+            anchor_cum = vm.select(better, start[j], anchor_cum)
         offset = anchor - anchor_cum
-        self.beta = [cb + offset for cb in cum]          # m + 1 values (last closes)
-        lo, hi = self.beta[0], self.beta[0]
-        for b in self.beta[1:]:
-            lo, hi = vm.minimum(lo, b), vm.maximum(hi, b)
-        self.lo, self.hi = lo, hi
+        self.e_lo, self.e_hi, self.basis = [], [], []
+        lo = hi = None
+        for j in range(m):
+            b0 = start[j] + offset
+            b1 = b0 + self.step[j]
+            e_lo, e_hi = vm.minimum(b0, b1), vm.maximum(b0, b1)
+            self.e_lo.append(e_lo)
+            self.e_hi.append(e_hi)
+            lo = vm.select(real[j], e_lo, zero + np.inf) if lo is None else \
+                vm.select(real[j], vm.minimum(lo, e_lo), lo)
+            hi = vm.select(real[j], e_hi, zero - np.inf) if hi is None else \
+                vm.select(real[j], vm.maximum(hi, e_hi), hi)
+            # The edge's point at azimuth phi is pt = s (cos h_z, sin h_z,
+            # -(sin h_y + cos h_x)) (m x h, s = sign h_z: facing d); its angle from the
+            # edge's low-azimuth end e0 along the arc, atan2(pt . e1, pt . e0) with e1
+            # the arc's unit tangent at e0, is linear in (cos, sin) inside the atan2:
+            # four coefficients per edge, computed here once.
+            p, q = edges[j]
+            h = self.h[j]
+            up = self.step[j] >= 0
+            e0 = _sel(up, p, q)
+            # e1 = (low x high) x e0 / |h|: the tangent towards the high end, |e1| = |e0|
+            hl = _norm(h)
+            e1 = _scale(_cross(h, e0),
+                        vm.select(up, 1.0, -1.0) / vm.select(hl > 0, hl, 1.0))
+            sgn = vm.select(h[2] >= 0, 1.0, -1.0)
+            self.basis.append(tuple(
+                ((h[2] * e[0] - h[0] * e[2]) * sgn, (h[2] * e[1] - h[1] * e[2]) * sgn)
+                for e in (e0, e1)))
+        some = hi >= lo                         # else nothing above the horizon
+        self.lo, self.hi = vm.select(some, lo, 0.0), vm.select(some, hi, 0.0)
+        lo, hi = self.lo, self.hi
         self.valid = (self.psa > 0) & (hi > lo)
 
     def cdf(self, phi):
         """PSA of the part of the polygon with unwrapped azimuth in [lo, phi]."""
         sin_p, cos_p = vm.sincos(phi)
-        m = len(self.chain)
         total = _zero_like(phi)
-        for j in range(m):
-            p, q = self.chain[j], self.chain[(j + 1) % m]
-            h = self.h[j]
-            up = self.step[j] >= 0
-            low_pt = _sel(up, p, q)
-            b0, b1 = self.beta[j], self.beta[j + 1]
-            e_lo, e_hi = vm.minimum(b0, b1), vm.maximum(b0, b1)
-            # the edge's point at azimuth phi: (m x h) signed so that it faces d
-            sgn = vm.select(h[2] >= 0, 1.0, -1.0)
-            pt = (cos_p * h[2] * sgn, sin_p * h[2] * sgn,
-                  -(sin_p * h[1] + cos_p * h[0]) * sgn)
-            part = vm.atan2(_norm(_cross(low_pt, pt)), _dot(low_pt, pt))
-            part = vm.select(phi >= e_hi, self.theta[j], vm.select(phi <= e_lo, 0.0, part))
+        for j in range(len(self.edges)):
+            (a0, b0), (a1, b1) = self.basis[j]
+            part = vm.atan2(cos_p * a1 + sin_p * b1, cos_p * a0 + sin_p * b0)
+            part = vm.select(phi >= self.e_hi[j], self.theta[j],
+                             vm.select(phi <= self.e_lo[j], 0.0, part))
             total = total + self.c[j] * part
         return total
 
@@ -244,6 +290,28 @@ class _Polygon:
         r0, r1, _, _ = self.radii(phi)
         return 0.5 * (r1 - r0)
 
+    def initial_phi(self, u0, nodes):
+        """A first phi: the inverse of the trapezoid rule's CDF on ``nodes`` equal steps
+        of [lo, hi] (the density at nodes + 1 azimuths: no edge arcs, no atan2), which
+        puts Newton's start near the root instead of at u0's share of the range."""
+        lo, hi = self.lo, self.hi
+        if nodes <= 0:
+            return lo + u0 * (hi - lo)
+        step = (hi - lo) / nodes
+        dens = [self.density_in_phi(lo + step * i) for i in range(nodes + 1)]
+        cum = [_zero_like(lo)]
+        for i in range(nodes):
+            cum.append(cum[-1] + 0.5 * (dens[i] + dens[i + 1]))
+        target = u0 * cum[-1]
+        phi = lo + u0 * (hi - lo)
+        for i in range(nodes):
+            width = cum[i + 1] - cum[i]
+            t = vm.select(width > 0, (target - cum[i]) / vm.select(width > 0, width, 1.0), 0.0)
+            inside = (target >= cum[i]) & (target <= cum[i + 1]) & (width > 0)
+            phi = vm.select(inside, lo + step * (i + vm.minimum(vm.maximum(t, 0.0), 1.0)),
+                            phi)
+        return phi
+
     def solve_phi(self, u0, iterations, eps):
         """phi with cdf(phi) = u0 * psa: Newton steps kept inside a shrinking bracket,
         bisection when a step would leave it or when |cdf - target| did not at least
@@ -251,7 +319,7 @@ class _Polygon:
         the best point seen is returned (a converged lane stays converged)."""
         target = u0 * self.psa
         lo, hi = self.lo, self.hi
-        phi = lo + u0 * (hi - lo)
+        phi = self.initial_phi(u0, GUESS_NODES)
         f_prev = _zero_like(phi) + self.psa + 1.0
         best, best_size = phi, f_prev
         converged = eps * self.psa
