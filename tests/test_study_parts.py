@@ -65,3 +65,29 @@ def test_every_part_reports_nothing_without_rows(tmp_path):
     config = StudyConfig.quick()
     write_report(config, [], tmp_path)
     assert "Findings" not in (tmp_path / "report.md").read_text()
+
+
+def test_quick_study_renders_psa_on_the_planes_only_full_everywhere(tmp_path):
+    """Projected-solid-angle sampling runs in the quick study on the two planes (its exact
+    references), not on the Cornell boxes (which keeps the quick study short); the full
+    study renders it on every light scene. Area and solid angle run everywhere."""
+    from lowdisc.study.part_lights import LIGHT_SCENES
+
+    def strategies_by_scene(config):
+        config.parts = ("lights",)
+        found = {}
+        for job in build_jobs(config, tmp_path):
+            words = job.description.split()
+            if words[0] in LIGHT_SCENES:
+                found.setdefault(words[0], set()).add(words[1])
+        return found
+
+    quick = strategies_by_scene(StudyConfig.quick())
+    assert set(quick) == set(LIGHT_SCENES)
+    for scene, found in quick.items():
+        expected = {"area", "solid_angle"} | (
+            {"projected_solid_angle"} if scene.startswith("plane") else set())
+        assert found == expected, (scene, found)
+    full = strategies_by_scene(StudyConfig.full())
+    assert all(found == {"area", "solid_angle", "projected_solid_angle"}
+               for found in full.values()), full

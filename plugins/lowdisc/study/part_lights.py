@@ -181,13 +181,22 @@ def generation_timing_job(spec: SamplerSpec, *, lanes: int, spp: int, repeats: i
 
 # -- the part ---------------------------------------------------------------------------
 
+def strategies(config, scene: str) -> tuple:
+    """The light-sampling strategies rendered on ``scene``: all, except projected solid
+    angle outside ``config.light_psa_scenes`` (None: everywhere)."""
+    psa_scenes = getattr(config, "light_psa_scenes", None)
+    if psa_scenes is None or scene in psa_scenes:
+        return STRATEGIES
+    return tuple(s for s in STRATEGIES if s != "projected_solid_angle")
+
+
 def jobs(config, job_id, out_dir) -> list[Job]:
     out = []
     for scene in config.light_scenes:
         colour = LIGHT_SCENES[scene][0]
         for n in config.light_spp:
             for label in config.light_samplers:
-                for strategy in STRATEGIES:
+                for strategy in strategies(config, scene):
                     jid = job_id(colour=colour, kind="light", scene=scene, sampler=label,
                                  spp=n, reference_spp=config.light_reference_spp,
                                  strategy=strategy, size=config.light_size,
@@ -252,7 +261,7 @@ def report(doc, config, rows, out_dir):
                                                              for k in summary)]
             table = []
             for s in labels:
-                for strat in STRATEGIES:
+                for strat in strategies(config, scene):
                     cells = [s, strat]
                     pts = []
                     for n in spps:

@@ -145,6 +145,10 @@ class StudyConfig:
     light_spp: tuple = (16, 64)
     light_samplers: tuple = ("sobol", "halton", "independent", "stratified")
     light_reference_spp: int = 4096         # the Cornell boxes' high-count reference
+    # the light scenes that projected-solid-angle sampling also renders (None: all): in
+    # the quick study only the planes, where its exact reference shows its zero variance
+    # (on the Cornell boxes it would add a third of the part's renders, about a minute)
+    light_psa_scenes: tuple | None = ("plane_large_triangle", "plane_tiny_triangle")
     generation_lanes: int = 1 << 20
     fig12_samplers: tuple = ("sobol", "sobol-none", "gfsr", "halton", "lattice", "hammersley")
     adaptive_scenes: tuple = ("zoneplate", "plane_large_triangle")
@@ -168,6 +172,7 @@ class StudyConfig:
         return cls("full", size=512, spp=(16, 64, 256), seeds=(0, 1, 2, 3, 4), repeats=5,
                    curve_spp=(4, 8, 16, 32, 64, 128, 256, 512, 1024), discrepancy_pixels=64,
                    light_size=256, light_spp=(4, 16, 64, 256), light_reference_spp=16384,
+                   light_psa_scenes=None,
                    light_samplers=("sobol", "gfsr", "lattice", "hammersley", "halton",
                                    "sobol-none", "independent", "stratified", "ldsampler"),
                    generation_lanes=1 << 24, adaptive_size=256,
