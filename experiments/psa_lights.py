@@ -1,6 +1,8 @@
 """Projected-solid-angle against solid-angle light sampling, side by side (issue 13).
 
-Renders, in one run, with lowdisc_direct and the Owen-scrambled Sobol sampler:
+Renders, in one run, with lowdisc_direct and the Owen-scrambled Sobol sampler (each
+strategy with its default MIS heuristic: power for solid angle, max for PSA; PSA also
+with the power heuristic):
 the plane under the large triangle (exact reference, Lambert's formula) at 16, 64 and
 256 spp, and the study's Cornell boxes (cornell_box: a rectangle light,
 cornell_triangle: a triangle light; references as the study makes them: independent,
@@ -28,6 +30,8 @@ from pathlib import Path
 import numpy as np
 
 STRATEGIES = ("solid_angle", "projected_solid_angle")
+CONFIGS = (("solid_angle", None), ("projected_solid_angle", None),
+           ("projected_solid_angle", "power"))
 
 
 def main():
@@ -43,6 +47,7 @@ def main():
     from lowdisc.mitsuba_plugins import register
     from lowdisc.study import part_lights
     from lowdisc.study.specs import spec
+    from lowdisc.mitsuba_plugins.integrators import DEFAULT_MIS
     rows = []
     plan = [("plane_large_triangle", "mono", (16, 64, 256)),
             ("cornell_box", "rgb", (64, 256)), ("cornell_triangle", "rgb", (64, 256))]
@@ -50,12 +55,15 @@ def main():
         variant = variants.set_variant(f"llvm_ad_{colour}")
         register()
         for spp in spps:
-            for strategy in STRATEGIES:
+            # solid angle with its default heuristic (power), PSA with its default (max)
+            # and with power (the heuristic it had before), side by side
+            for strategy, mis in CONFIGS:
                 rs = part_lights.render_job(scene, spec("sobol"), spp, strategy,
                                             seeds=tuple(range(1, args.seeds + 1)),
                                             repeats=args.repeats, size=args.size,
-                                            variant=str(variant), out_dir=out)
-                rows.append(summarise(rs, scene, spp, strategy, "MIS (1 light + 1 BSDF)"))
+                                            variant=str(variant), out_dir=out, mis=mis)
+                rows.append(summarise(rs, scene, spp, strategy, "MIS (1 light + 1 BSDF)",
+                                      mis or DEFAULT_MIS[strategy]))
                 print(rows[-1], flush=True)
                 gc.collect()
     # the light technique alone on the plane
@@ -67,9 +75,10 @@ def main():
     print(table(rows))
 
 
-def summarise(rs, scene, spp, strategy, estimator):
+def summarise(rs, scene, spp, strategy, estimator, mis):
     ref_rms = rs[0]["reference_rms"]
     return {"scene": scene, "spp": spp, "light_sampling": strategy, "estimator": estimator,
+            "mis": mis,
             "rel_rmse": float(np.mean([r["rmse"] for r in rs])) / ref_rms,
             "time_s": rs[0]["time_median_s"], "nan": int(sum(r["nan_pixels"] for r in rs)),
             "seeds": len(rs)}
@@ -100,6 +109,7 @@ def light_only_rows(args):
                 times.append(timing.time_kernel(lambda: run(1000 + k))[1])
             rows.append({"scene": "plane_large_triangle", "spp": spp,
                          "light_sampling": strategy, "estimator": "light samples only",
+                         "mis": "-",
                          "rel_rmse": float(np.mean(errs) / np.sqrt(np.mean(ref ** 2))),
                          "time_s": float(np.median(times)), "nan": nans,
                          "seeds": args.seeds})
@@ -110,19 +120,19 @@ def light_only_rows(args):
 
 
 def table(rows):
-    lines = ["| scene | estimator | spp | rel. RMSE SA | rel. RMSE PSA | time SA (s) | "
-             "time PSA (s) | time ratio | equal-time error ratio PSA/SA | NaN |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    keyed = {(r["scene"], r["estimator"], r["spp"], r["light_sampling"]): r for r in rows}
-    for (scene, est, spp, strat), sa in keyed.items():
-        if strat != "solid_angle":
-            continue
-        p = keyed.get((scene, est, spp, "projected_solid_angle"))
-        if p is None:
+    lines = ["| scene | estimator | MIS SA / PSA | spp | rel. RMSE SA | rel. RMSE PSA | "
+             "time SA (s) | time PSA (s) | time ratio | equal-time error ratio PSA/SA | NaN |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    sa_rows = {(r["scene"], r["estimator"], r["spp"]): r for r in rows
+               if r["light_sampling"] == "solid_angle"}
+    for p in rows:
+        sa = sa_rows.get((p["scene"], p["estimator"], p["spp"]))
+        if p["light_sampling"] != "projected_solid_angle" or sa is None:
             continue
         ratio = p["time_s"] / sa["time_s"]
         eq = p["rel_rmse"] * np.sqrt(ratio) / sa["rel_rmse"]
-        lines.append(f"| {scene} | {est} | {spp} | {sa['rel_rmse']:.3g} | {p['rel_rmse']:.3g} | "
+        lines.append(f"| {p['scene']} | {p['estimator']} | {sa['mis']} / {p['mis']} | "
+                     f"{p['spp']} | {sa['rel_rmse']:.3g} | {p['rel_rmse']:.3g} | "
                      f"{sa['time_s']:.3f} | {p['time_s']:.3f} | {ratio:.2f} | {eq:.3g} | "
                      f"{sa['nan'] + p['nan']} |")
     return "\n".join(lines) + "\n"

@@ -42,11 +42,13 @@ def scene_path(name: str) -> Path:
 
 
 def load_scene(name: str, sampler: str | None = None, spp: int | None = None,
-               sampler_props: dict | None = None, **params):
+               sampler_props: dict | None = None, integrator_props: dict | None = None,
+               **params):
     """Load scene ``name`` with sampler type ``sampler`` at ``spp`` samples per pixel.
 
     ``sampler_props`` are extra properties of the sampler node (e.g. ``{"scramble":
-    "none"}``); ``params`` are the scene's other XML parameters (``width=128``, ...).
+    "none"}``), ``integrator_props`` of the integrator node (e.g. ``{"mis": "power"}``);
+    ``params`` are the scene's other XML parameters (``width=128``, ...).
     """
     import mitsuba as mi
     from . import register
@@ -63,11 +65,15 @@ def load_scene(name: str, sampler: str | None = None, spp: int | None = None,
         resolver.prepend(str(path.parent))
     config = mi.parser.ParserConfig(mi.variant())
     state = mi.parser.parse_file(config, str(path), **args)
-    if sampler_props:
-        nodes = [n for n in state.nodes if n.type == mi.ObjectType.Sampler]
+    for kind, props in ((mi.ObjectType.Sampler, sampler_props),
+                        (mi.ObjectType.Integrator, integrator_props)):
+        if not props:
+            continue
+        nodes = [n for n in state.nodes if n.type == kind]
         if len(nodes) != 1:
-            raise ValueError(f"scene {name!r} has {len(nodes)} sampler nodes; expected one")
-        for key, value in sampler_props.items():
+            raise ValueError(f"scene {name!r} has {len(nodes)} {kind.name.lower()} nodes; "
+                             "expected one")
+        for key, value in props.items():
             nodes[0].props[key] = value
     mi.parser.transform_all(config, state)
     return mi.parser.instantiate(config, state)

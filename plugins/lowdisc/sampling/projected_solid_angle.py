@@ -18,14 +18,18 @@ The method (our own formulation of the "Nusselt analog" route; exact, not a warp
 - The CDF in phi is the PSA of the polygon's part inside the wedge [phi_lo, phi]: by
   Stokes only the polygon's edges contribute (the wedge's meridian sides have g_z = 0),
   each its Lambert term 1/2 (g_z / |g|) * (the edge's arc length inside the wedge). The
-  polygon is first clipped to the upper hemisphere (Sutherland-Hodgman, padded to a fixed
-  2N points with repeats: repeated points are empty edges; the horizon edge is a chord in
-  z = 0, i.e. a great-circle arc of the horizon with g = +z), azimuths are unwrapped along
-  the clipped chain, so a zenith inside the polygon (a 2 pi range) and azimuths that
-  cross +-pi need no special case.
-- u0 -> phi by inverting that monotone CDF: safeguarded Newton (the derivative is
-  (r1^2 - r0^2)/2, from the constraints above) inside a shrinking bracket, bisection
-  when a step leaves it, a fixed iteration count; u1 -> r^2 = r0^2 + u1 (r1^2 - r0^2),
+  polygon is first clipped to the upper hemisphere edge by edge (each edge keeps its part
+  above, empty when both ends are below; each exit crossing is joined to the next entry
+  by a horizon edge, a great-circle arc of the horizon with g = +z): N + N // 2 edges, a
+  fixed count, no compaction. Azimuths are unwrapped along the clipped chain, so a zenith
+  inside the polygon (a 2 pi range) and azimuths that cross +-pi need no special case.
+  An edge's arc angle at azimuth phi is one atan2 of two expressions linear in
+  (cos phi, sin phi), whose four coefficients are computed once per polygon.
+- u0 -> phi by inverting that monotone CDF: a first guess from the trapezoid rule's CDF
+  on 8 steps of the azimuth range (the density alone, no arcs), then safeguarded Newton
+  (the derivative is (r1^2 - r0^2)/2, from the constraints above) inside a shrinking
+  bracket, bisection when a step leaves it, a fixed iteration count (12 in float32, 24
+  in float64); u1 -> r^2 = r0^2 + u1 (r1^2 - r0^2),
   with 1 - r^2 formed from 1 - r0^2 and 1 - r1^2 (each a^2 / (a^2 + b^2), no cancellation
   near the horizon). Then direction (r d, sqrt(1 - r^2)), density cos(theta) / PSA.
 

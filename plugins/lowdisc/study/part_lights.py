@@ -40,10 +40,13 @@ REFERENCE_SEED = 4242
 FIGURE_TRIANGLE = np.array([[0.2, -0.3, 1.0], [1.0, 0.1, 0.9], [0.1, 0.8, 1.1]])
 
 
-def load_light_scene(scene: str, spec: SamplerSpec, spp: int, size: int, strategy: str):
+def load_light_scene(scene: str, spec: SamplerSpec, spp: int, size: int, strategy: str,
+                     mis: str | None = None):
+    """``mis``: the integrator's MIS heuristic (None: its default for ``strategy``)."""
     from ..mitsuba_plugins.scenes import load_scene
     extra = {"hide_emitters": "true"} if scene.startswith("cornell") else {}
     return load_scene(scene, sampler=spec.type, spp=spp, sampler_props=spec.props_dict,
+                      integrator_props={"mis": mis} if mis else None,
                       width=size, height=size, light_sampling=strategy, **extra)
 
 
@@ -80,12 +83,14 @@ def reference(scene: str, size: int, out_dir: Path,
 
 def render_job(scene: str, spec: SamplerSpec, spp: int, strategy: str, *, seeds,
                repeats: int, size: int, variant: str, out_dir: Path,
-               reference_spp: int = REFERENCE_SPP) -> list[dict]:
+               reference_spp: int = REFERENCE_SPP, mis: str | None = None) -> list[dict]:
     from .scored_renders import render_and_score
     ref, ref_kind = reference(scene, size, out_dir, reference_spp)
-    rows = render_and_score(lambda: load_light_scene(scene, spec, spp, size, strategy),
+    heuristic = f"-mis{mis}" if mis else ""
+    rows = render_and_score(lambda: load_light_scene(scene, spec, spp, size, strategy, mis),
                             {"rmse": ref}, seeds=seeds, repeats=repeats, out_dir=out_dir,
-                            name=f"{scene}-{size}-{variant}-{strategy}-{spec.label}-{spp}spp")
+                            name=f"{scene}-{size}-{variant}-{strategy}{heuristic}-"
+                                 f"{spec.label}-{spp}spp")
     for row in rows:
         row.update({"part": "lights", "scene": scene, "light_sampling": strategy,
                     "sampler": spec.label, "type": spec.type, "scramble": spec.scramble,
