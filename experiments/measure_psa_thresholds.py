@@ -58,6 +58,36 @@ def main(per_bin=12, samples=2000):
         if vals:
             a = np.array(vals)
             print(f"[{edges[k]:.0e}, ..)  {len(vals):4d}   {a[:, 0].max():.2e}   {a[:, 1].max():.1e}")
+    near_hemisphere(mi, psa, rng, samples)
+
+
+def near_hemisphere(mi, psa, rng, samples, per_bin=6):
+    """The upper end: squares of half-size s at height 1 above the receiver (s up to
+    1e4, slightly tilted, off-centre), binned by 1 - PSA / pi; the error is relative to
+    the direction itself (the light fills the hemisphere)."""
+    print("1 - psa/pi bin  lights  p99.9 dir err  non-finite")
+    for k in range(1, 9):
+        errs, bad = [], []
+        for _ in range(per_bin):
+            # 1 - psa / pi ~ 1 / s^2 for a large square at height 1
+            s = 10.0 ** (k / 2.0) * rng.uniform(1.0, 1.5)
+            tilt = rng.normal(size=3) * 1e-3
+            c = np.array([rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), 1.0])
+            e1, e2 = np.array([2 * s, 0, tilt[0]]), np.array([0, 2 * s, tilt[1]])
+            p0 = c - 0.5 * (e1 + e2)
+            v = np.array([p0, p0 + e1, p0 + e1 + e2, p0 + e2]).astype(np.float32)
+            v = v.astype(np.float64)
+            n = np.array([0.0, 0.0, 1.0])
+            u = rng.random((samples, 2)).astype(np.float32).astype(np.float64)
+            d64, _, total = psa.sample_projected_polygon(list(v), n, u)
+            d32, _, _ = psa.sample_projected_polygon(
+                [mi.Vector3f(*map(float, p)) for p in v], mi.Vector3f(0, 0, 1),
+                mi.Point2f(u[:, 0], u[:, 1]))
+            d32 = np.array(d32).T
+            errs.append(np.percentile(np.linalg.norm(d32 - d64, axis=1), 99.9))
+            bad.append(np.mean(~np.isfinite(d32).all(axis=1)))
+            gap = 1.0 - float(total[0]) / np.pi
+        print(f"~{gap:.1e}        {per_bin:4d}   {max(errs):.2e}   {max(bad):.1e}")
 
 
 if __name__ == "__main__":

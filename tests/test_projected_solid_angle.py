@@ -214,8 +214,13 @@ def hard_cases():
     cases = []
     for shape in ("triangle", "rectangle"):
         def add(name, p0, e1, e2, n=z):
-            cases.append((f"{shape}-{name}", shape, np.array(p0, float), np.array(e1, float),
-                          np.array(e2, float), np.zeros(3), unit(np.array(n, float))))
+            e1, e2 = np.array(e1, float), np.array(e2, float)
+            if shape == "rectangle":
+                # a rectangle's edges are perpendicular (the solid-angle fallback, Urena
+                # et al.'s sampler, assumes it: on a parallelogram it misses the light)
+                e2 = e2 - e1 * (e1 @ e2) / (e1 @ e1)
+            cases.append((f"{shape}-{name}", shape, np.array(p0, float), e1, e2,
+                          np.zeros(3), unit(np.array(n, float))))
         add("tiny-1e-12sr", [0.3, 0.2, 1.0], [1e-6, 0, 0], [0, 1e-6, 0])
         add("far", [3e3, 1e3, 2e3], [1.0, 0, 0], [0, 1.0, 0.3])
         add("sliver", [-0.5, 0.3, 0.8], [1.5, 0.02, 0], [0.0, 1e-3, 1e-4])

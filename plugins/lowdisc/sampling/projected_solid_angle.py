@@ -36,7 +36,7 @@ The method (our own formulation of the "Nusselt analog" route; exact, not a warp
 The map is monotone in u1 exactly and in u0 up to the solver's tolerance, so strata of u
 stay strata of projected solid angle. Where float rounding makes it untrustworthy (tiny
 and near-hemispherical projected solid angles, lights nearly edge-on to the receiver:
-``psa_trusted``, provisional thresholds; ``experiments/measure_psa_thresholds.py``) the
+``psa_trusted``, thresholds measured by ``experiments/measure_psa_thresholds.py``) the
 caller samples by solid angle instead (the light shape's own sampler, which itself falls
 back to area sampling), with that sampler's density, so the estimate stays unbiased.
 
@@ -53,13 +53,22 @@ import numpy as np
 
 from . import vector_math as vm
 
-# Trusted range of the projected solid angle (sr; pi is the whole hemisphere).
-# PROVISIONAL: chosen so the hard-case tests pass; experiments/measure_psa_thresholds.py
-# (written, not yet run) is the measurement that should set them.
-MIN_PSA_F32 = 1e-4
-MAX_PSA_F32 = math.pi * (1.0 - 1e-4)
+# Trusted range of the projected solid angle (sr; pi is the whole hemisphere), measured
+# by experiments/measure_psa_thresholds.py (float32 kernel against float64 numpy on the
+# same inputs; criterion: the 99.9th percentile of the direction error below 1e-3 of the
+# light's angular size, as for the spherical samplers). Worst of 12 lights per PSA
+# decade, with 12 Newton steps: [1e-4, 1e-3) 8.2e-3, [1e-3, 1e-2) 5.2e-3 (fail),
+# [1e-2, 1e-1) 1.4e-4, [0.1, 1) 2.1e-5, [1, pi] 2.1e-6; below 1e-5 the float32
+# directions are unrelated to the light (errors > 400x its size). Near the hemisphere
+# (large squares overhead, 1 - PSA/pi from 5e-2 down to 7e-9) the error stays at 1e-6
+# and nothing is non-finite: no upper bound is needed. float64 is not measured against
+# anything more precise: its lower bound extrapolates float32's error (about
+# 2e-6 / PSA^0.85 between 1e-2 and pi) by the ratio of the two epsilons (5e-10), which
+# crosses 1e-3 near PSA 1e-13; 1e-12 keeps a decade of margin.
+MIN_PSA_F32 = 1e-2
+MAX_PSA_F32 = math.pi
 MIN_PSA_F64 = 1e-12
-MAX_PSA_F64 = math.pi * (1.0 - 1e-10)
+MAX_PSA_F64 = math.pi
 
 ITERATIONS_F32 = 12      # Newton/bisection steps for phi (measured: see design.md)
 ITERATIONS_F64 = 24
