@@ -14,7 +14,10 @@ the zero-variance estimator of a diffuse receiver.
 
 Writes results/psa_lights/rows.json and table.md: relative RMSE (RMSE / RMS of the
 reference), time ratio PSA / SA, and the equal-time error ratio
-(RMSE_psa * sqrt(time ratio)) / RMSE_sa.
+(RMSE_psa * sqrt(time ratio)) / RMSE_sa; and the same from the seed noise (per-pixel
+standard deviation across the seeds, RMS over pixels, relative to the reference's RMS):
+an unbiased estimator's own error, which the Cornell boxes' rendered references (their
+own noise is about what both strategies reach at 256 spp) cannot show.
 
     PYTHONPATH=plugins .venv/bin/python experiments/psa_lights.py [--size 64] [--seeds 4]
 """
@@ -47,6 +50,7 @@ def main():
     from lowdisc.mitsuba_plugins import register
     from lowdisc.study import part_lights
     from lowdisc.study.specs import spec
+    from lowdisc.images import read_exr
     from lowdisc.mitsuba_plugins.integrators import DEFAULT_MIS
     rows = []
     plan = [("plane_large_triangle", "mono", (16, 64, 256)),
@@ -62,8 +66,9 @@ def main():
                                             seeds=tuple(range(1, args.seeds + 1)),
                                             repeats=args.repeats, size=args.size,
                                             variant=str(variant), out_dir=out, mis=mis)
+                images = [read_exr(out / r["image"]) for r in rs]
                 rows.append(summarise(rs, scene, spp, strategy, "MIS (1 light + 1 BSDF)",
-                                      mis or DEFAULT_MIS[strategy]))
+                                      mis or DEFAULT_MIS[strategy], images))
                 print(rows[-1], flush=True)
                 gc.collect()
     # the light technique alone on the plane
@@ -75,10 +80,18 @@ def main():
     print(table(rows))
 
 
-def summarise(rs, scene, spp, strategy, estimator, mis):
+def seed_noise(images, ref_rms):
+    """The estimator's own error, free of the reference's noise: the RMS over pixels of
+    the standard deviation across seeds (an unbiased estimator's RMSE), relative to the
+    reference's RMS pixel value."""
+    stack = np.array(images, dtype=np.float64)
+    return float(np.sqrt(np.mean(stack.var(axis=0, ddof=1))) / ref_rms)
+
+
+def summarise(rs, scene, spp, strategy, estimator, mis, images):
     ref_rms = rs[0]["reference_rms"]
     return {"scene": scene, "spp": spp, "light_sampling": strategy, "estimator": estimator,
-            "mis": mis,
+            "mis": mis, "rel_noise": seed_noise(images, ref_rms),
             "rel_rmse": float(np.mean([r["rmse"] for r in rs])) / ref_rms,
             "time_s": rs[0]["time_median_s"], "nan": int(sum(r["nan_pixels"] for r in rs)),
             "seeds": len(rs)}
@@ -98,10 +111,11 @@ def light_only_rows(args):
                                   "bsdf_samples": 0})
             run = lambda seed: mi.render(sc, seed=seed, integrator=integ)   # noqa: E731
             timing.time_kernel(lambda: run(0))                               # warm-up
-            errs, times, nans = [], [], 0
+            errs, times, nans, imgs = [], [], 0, []
             for seed in range(1, args.seeds + 1):
                 img, t = timing.time_kernel(lambda: run(seed))
                 img = np.array(img, dtype=np.float64)[..., 0]
+                imgs.append(img)
                 nans += int(np.isnan(img).sum())
                 errs.append(np.sqrt(np.mean((img - ref) ** 2)))
                 times.append(t)
@@ -111,6 +125,7 @@ def light_only_rows(args):
                          "light_sampling": strategy, "estimator": "light samples only",
                          "mis": "-",
                          "rel_rmse": float(np.mean(errs) / np.sqrt(np.mean(ref ** 2))),
+                         "rel_noise": seed_noise(imgs, np.sqrt(np.mean(ref ** 2))),
                          "time_s": float(np.median(times)), "nan": nans,
                          "seeds": args.seeds})
             print(rows[-1], flush=True)
@@ -121,8 +136,9 @@ def light_only_rows(args):
 
 def table(rows):
     lines = ["| scene | estimator | MIS SA / PSA | spp | rel. RMSE SA | rel. RMSE PSA | "
-             "time SA (s) | time PSA (s) | time ratio | equal-time error ratio PSA/SA | NaN |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "time SA (s) | time PSA (s) | time ratio | equal-time error ratio PSA/SA | "
+             "rel. seed noise SA | rel. seed noise PSA | equal-time noise ratio PSA/SA | NaN |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     sa_rows = {(r["scene"], r["estimator"], r["spp"]): r for r in rows
                if r["light_sampling"] == "solid_angle"}
     for p in rows:
@@ -131,9 +147,11 @@ def table(rows):
             continue
         ratio = p["time_s"] / sa["time_s"]
         eq = p["rel_rmse"] * np.sqrt(ratio) / sa["rel_rmse"]
+        eq_noise = p["rel_noise"] * np.sqrt(ratio) / sa["rel_noise"]
         lines.append(f"| {p['scene']} | {p['estimator']} | {sa['mis']} / {p['mis']} | "
                      f"{p['spp']} | {sa['rel_rmse']:.3g} | {p['rel_rmse']:.3g} | "
                      f"{sa['time_s']:.3f} | {p['time_s']:.3f} | {ratio:.2f} | {eq:.3g} | "
+                     f"{sa['rel_noise']:.3g} | {p['rel_noise']:.3g} | {eq_noise:.3g} | "
                      f"{sa['nan'] + p['nan']} |")
     return "\n".join(lines) + "\n"
 
