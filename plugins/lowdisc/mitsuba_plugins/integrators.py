@@ -77,7 +77,11 @@ def _mis(heuristic, own, other, own_is_light):
     """MIS weight of a sample of the technique with (count-scaled) density ``own``
     against the other technique's ``other`` (Veach 1997). Each heuristic's two weights
     sum to 1 wherever either density is positive: ``max`` gives 1 to the larger density,
-    ties to the light technique (``own_is_light``), so exactly one of the two gets it."""
+    ties to the light technique (``own_is_light``), so exactly one of the two gets it.
+    (With PSA on a diffuse receiver the two densities are proportional over the whole
+    light, ratio pi x selection / PSA; where that ratio is within rounding of 1 the two
+    branches, which compute the densities separately, may disagree about the whole
+    light: a bias confined to receivers on that level set of PSA.)"""
     import drjit as dr
     if heuristic == "max":
         wins = (own >= other) if own_is_light else (own > other)
