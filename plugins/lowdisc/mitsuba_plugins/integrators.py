@@ -26,7 +26,8 @@ Parameters:
 - ``mis``: the MIS heuristic, ``"power"``, ``"balance"`` or ``"max"`` (Veach's maximum
   heuristic: the whole weight to the technique of larger n_i p_i). Default ``"max"`` with
   ``"projected_solid_angle"``, ``"power"`` otherwise: PSA's density cos / PSA exceeds a
-  diffuse BSDF's cos / pi everywhere on the light, so ``max`` keeps the light estimate's
+  diffuse BSDF's cos / pi everywhere on the light (times the light's selection
+  probability q: where PSA < pi q), so ``max`` keeps the light estimate's
   zero variance, which the power heuristic spoils with the BSDF samples' hit-or-miss
   noise (measured in docs/design.md). All three are unbiased.
 - ``emitter_samples``, ``bsdf_samples`` (default 1 each), ``hide_emitters`` (default
@@ -66,10 +67,11 @@ TECHNIQUE_SAMPLES_NOTE = (" (per camera sample: the loops are unrolled into the 
 
 MIS_HEURISTICS = ("power", "balance", "max")
 # The default heuristic per light_sampling (measured: experiments/psa_lights.py, see
-# docs/design.md). PSA's light density cos / PSA is proportional to a diffuse BSDF's
-# cos / pi and larger (PSA <= pi): the maximum heuristic gives the light sample the whole
-# weight there, so the estimate keeps PSA's zero variance, where the power heuristic
-# mixes in the BSDF samples' hit-or-miss noise.
+# docs/design.md). PSA's light density q cos / PSA (q the primitive's selection
+# probability) is proportional to a diffuse BSDF's cos / pi, and larger wherever
+# PSA < pi q (always for a single one-primitive light): the maximum heuristic gives the
+# light sample the whole weight there, so the estimate keeps PSA's zero variance, where
+# the power heuristic mixes in the BSDF samples' hit-or-miss noise.
 DEFAULT_MIS = {"solid_angle": "power", "projected_solid_angle": "max", "area": "power"}
 
 
