@@ -322,3 +322,23 @@ def test_trust_rule_uses_psa_where_it_should():
     assert not np.array(used).any()
     assert psa.psa_trusted(np.array([1.0]), True).all()
     assert not psa.psa_trusted(np.array([psa.MIN_PSA_F32 / 2]), False).any()
+
+
+@pytest.mark.parametrize("height", [1e-4, 1e-2])
+def test_quad_crossing_the_horizon_four_times(height):
+    """A quad whose corners alternate above and below the receiver's plane (what rounding
+    makes of a light lying in that plane, e.g. a ceiling beside its light) has two exit
+    crossings, each closed by its own horizon edge: the PSA is Lambert's value (1e-9
+    relative) and samples are finite directions above the horizon with density cos / PSA
+    (float64)."""
+    v = np.array([(1, 0, height), (2, 0, -height), (2, 1, height), (1, 1, -height)], float)
+    assert np.sum(v[:, 2] > 0) == 2 and v[0, 2] > 0 > v[1, 2]
+    n = np.array([0.0, 0.0, 1.0])
+    exact = polygon_irradiance(v, np.zeros(3), n)
+    total = psa.projected_solid_angle(list(v), n)
+    assert exact > 0
+    np.testing.assert_allclose(total, exact, rtol=1e-9)
+    u = np.random.default_rng(8).random((2000, 2))
+    d, pdf, _ = psa.sample_projected_polygon(list(v), n, u)
+    assert np.isfinite(d).all() and (pdf > 0).all() and (d[:, 2] >= 0).all()
+    np.testing.assert_allclose(d[:, 2] / pdf, exact, rtol=1e-8)
