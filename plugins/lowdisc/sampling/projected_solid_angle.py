@@ -172,7 +172,6 @@ class _Polygon:
                 h_start[j] = _sel(exits[k] & (seen == j), cuts[k], h_start[j])
             slot_of_exit.append(seen)
             seen = seen + vm.select(exits[k], 1.0, 0.0)
-        # the chain's order: edge k, then (if it exits) its horizon edge
         # the edges: the N clipped ones, then the horizon slots (in the chain, slot j
         # follows the edge of the j-th exit: see the cumulative azimuths below)
         edges = clipped + list(zip(h_start, h_end))
