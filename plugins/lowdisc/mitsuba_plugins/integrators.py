@@ -66,7 +66,8 @@ TECHNIQUE_SAMPLES_NOTE = (" (per camera sample: the loops are unrolled into the 
 
 
 MIS_HEURISTICS = ("power", "balance", "max")
-# The default heuristic per light_sampling (measured: experiments/psa_lights.py, see
+# The default heuristic per light_sampling (measured: experiments/psa_mis_heuristics.py
+# and experiments/psa_lights.py, see
 # docs/design.md). PSA's light density q cos / PSA (q the primitive's selection
 # probability) is proportional to a diffuse BSDF's cos / pi, and larger wherever
 # PSA < pi q (always for a single one-primitive light): the maximum heuristic gives the
