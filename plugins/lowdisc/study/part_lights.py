@@ -40,10 +40,13 @@ REFERENCE_SEED = 4242
 FIGURE_TRIANGLE = np.array([[0.2, -0.3, 1.0], [1.0, 0.1, 0.9], [0.1, 0.8, 1.1]])
 
 
-def load_light_scene(scene: str, spec: SamplerSpec, spp: int, size: int, strategy: str):
+def load_light_scene(scene: str, spec: SamplerSpec, spp: int, size: int, strategy: str,
+                     mis: str | None = None):
+    """``mis``: the integrator's MIS heuristic (None: its default for ``strategy``)."""
     from ..mitsuba_plugins.scenes import load_scene
     extra = {"hide_emitters": "true"} if scene.startswith("cornell") else {}
     return load_scene(scene, sampler=spec.type, spp=spp, sampler_props=spec.props_dict,
+                      integrator_props={"mis": mis} if mis else None,
                       width=size, height=size, light_sampling=strategy, **extra)
 
 
@@ -80,12 +83,14 @@ def reference(scene: str, size: int, out_dir: Path,
 
 def render_job(scene: str, spec: SamplerSpec, spp: int, strategy: str, *, seeds,
                repeats: int, size: int, variant: str, out_dir: Path,
-               reference_spp: int = REFERENCE_SPP) -> list[dict]:
+               reference_spp: int = REFERENCE_SPP, mis: str | None = None) -> list[dict]:
     from .scored_renders import render_and_score
     ref, ref_kind = reference(scene, size, out_dir, reference_spp)
-    rows = render_and_score(lambda: load_light_scene(scene, spec, spp, size, strategy),
+    heuristic = f"-mis{mis}" if mis else ""
+    rows = render_and_score(lambda: load_light_scene(scene, spec, spp, size, strategy, mis),
                             {"rmse": ref}, seeds=seeds, repeats=repeats, out_dir=out_dir,
-                            name=f"{scene}-{size}-{variant}-{strategy}-{spec.label}-{spp}spp")
+                            name=f"{scene}-{size}-{variant}-{strategy}{heuristic}-"
+                                 f"{spec.label}-{spp}spp")
     for row in rows:
         row.update({"part": "lights", "scene": scene, "light_sampling": strategy,
                     "sampler": spec.label, "type": spec.type, "scramble": spec.scramble,
@@ -181,13 +186,22 @@ def generation_timing_job(spec: SamplerSpec, *, lanes: int, spp: int, repeats: i
 
 # -- the part ---------------------------------------------------------------------------
 
+def strategies(config, scene: str) -> tuple:
+    """The light-sampling strategies rendered on ``scene``: all, except projected solid
+    angle outside ``config.light_psa_scenes`` (None: everywhere)."""
+    psa_scenes = getattr(config, "light_psa_scenes", None)
+    if psa_scenes is None or scene in psa_scenes:
+        return STRATEGIES
+    return tuple(s for s in STRATEGIES if s != "projected_solid_angle")
+
+
 def jobs(config, job_id, out_dir) -> list[Job]:
     out = []
     for scene in config.light_scenes:
         colour = LIGHT_SCENES[scene][0]
         for n in config.light_spp:
             for label in config.light_samplers:
-                for strategy in STRATEGIES:
+                for strategy in strategies(config, scene):
                     jid = job_id(colour=colour, kind="light", scene=scene, sampler=label,
                                  spp=n, reference_spp=config.light_reference_spp,
                                  strategy=strategy, size=config.light_size,
@@ -252,7 +266,7 @@ def report(doc, config, rows, out_dir):
                                                              for k in summary)]
             table = []
             for s in labels:
-                for strat in STRATEGIES:
+                for strat in strategies(config, scene):
                     cells = [s, strat]
                     pts = []
                     for n in spps:
