@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import shutil
 import statistics
 import subprocess
@@ -36,7 +35,6 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _bench import cores, cpu_name  # noqa: E402
 
-TIMING = re.compile(r"time|warmup|compile|^timing_run$|^host$|^device$|^jit_threads$")
 
 
 def configurations() -> dict[str, list[str]]:
@@ -55,9 +53,17 @@ def run_study(out: Path, options: list[str]) -> float:
 
 
 def scores(out: Path) -> dict:
-    rows = json.loads((out / "results.json").read_text())
-    return {(r["job"], r.get("seed")): {k: v for k, v in r.items() if not TIMING.search(k)}
-            for r in rows}
+    from lowdisc.study.runner import scores as row_scores
+    return row_scores(json.loads((out / "results.json").read_text()))
+
+
+def differences(a: dict, b: dict) -> list[str]:
+    """Where two runs' scores differ: missing rows, or fields with their two values."""
+    out = [f"{key}: only in one run" for key in a.keys() ^ b.keys()]
+    for key in a.keys() & b.keys():
+        out += [f"{key} {f}: {a[key].get(f)!r} != {b[key].get(f)!r}"
+                for f in a[key].keys() | b[key].keys() if a[key].get(f) != b[key].get(f)]
+    return out
 
 
 def main() -> int:
@@ -84,8 +90,13 @@ def main() -> int:
             for name in names[r % len(names):] + names[:r % len(names)]:
                 folder = scratch / f"{name}-{r}"
                 t = run_study(folder, study + chosen[name])
-                if scores(folder) != reference:
-                    raise SystemExit(f"{name}: its scores differ from the warm-up run's")
+                diff = differences(scores(folder), reference)
+                if diff:
+                    kept = out / f"differing-{name}-{r}"
+                    shutil.rmtree(kept, ignore_errors=True)
+                    shutil.copytree(folder, kept)
+                    raise SystemExit(f"{name}: {len(diff)} scores differ from the warm-up "
+                                     f"run's (kept in {kept}), e.g. " + "; ".join(diff[:3]))
                 shutil.rmtree(folder)
                 times[name].append(t)
                 print(f"round {r + 1}: {name}: {t:.1f} s", flush=True)

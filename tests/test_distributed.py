@@ -20,9 +20,6 @@ from lowdisc import cli  # noqa: E402
 from lowdisc.study import runner, store  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-# where a time was measured, and the times themselves: the only fields that may differ
-# between two runs of one study
-TIMING_FIELDS = re.compile(r"time|warmup|compile|^timing_run$|^host$|^device$|^jit_threads$")
 
 
 def study_args(out, variant, *extra):
@@ -63,10 +60,8 @@ def rows(out):
 
 
 def scored(out) -> dict:
-    """{(job, seed): the row without its times and where they were measured}"""
-    return {(r["job"], r.get("seed")): {k: v for k, v in r.items()
-                                        if not TIMING_FIELDS.search(k)}
-            for r in rows(out)}
+    """{(job, k): the row without its times and where they were measured}"""
+    return runner.scores(rows(out))
 
 
 def differences(a: dict, b: dict) -> list:

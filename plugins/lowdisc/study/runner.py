@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import gc
 import hashlib
+import re
 import sys
 import time
 import uuid
@@ -60,6 +61,22 @@ class Group:
     """Jobs whose times are compared with each other: they run together, in one process."""
     key: str                  # the jobs' timing_group, or the id of a job alone
     jobs: list = field(default_factory=list)
+
+
+# Row fields that depend on when and where a job ran (times, ratios of times, the machine),
+# not on what it measured: two runs of one study agree on every other field, bit for bit.
+TIMED_FIELDS = re.compile(r"time|warmup|compile|_over_generated$|^timing_run$|^host$|"
+                          r"^device$|^jit_threads$")
+
+
+def scores(rows: list[dict]) -> dict:
+    """{(job, k): the k-th row of the job without its ``TIMED_FIELDS``}: what two runs of a
+    study (serial or distributed, any machine) must agree on."""
+    out, seen = {}, {}
+    for row in rows:
+        k = seen[row["job"]] = seen.get(row["job"], -1) + 1
+        out[(row["job"], k)] = {f: v for f, v in row.items() if not TIMED_FIELDS.search(f)}
+    return out
 
 
 # The order of the jobs inside a group; fixed, so that a rerun visits them alike.
