@@ -12,9 +12,14 @@ and reports wall times and their ratios:
   oversubscription that one worker per machine avoids.
 
 A first, untimed run fills Dr.Jit's kernel cache, so that no configuration pays the
-compilation for the others. With ``--rounds R`` the configurations run R times in a
-rotated order and the median is reported. Every run's scores (RMSE, discrepancy) are
-checked equal to the first's: where a job ran does not change what it measured.
+compilation for the others (``--no-warm-up`` when it is warm already). With ``--rounds
+R`` the configurations run R times in a rotated order and the median is reported. Every
+run's scores (RMSE, discrepancy: ``runner.scores``) are checked equal, bit for bit, to
+those of the first run with the same Dr.Jit thread count: where a job ran does not change
+what it measured. Across thread counts the largest relative difference is reported
+instead: Mitsuba's ``orthogonal`` renders 289 samples per pixel for 256, so a pixel's
+samples straddle the LLVM backend's work blocks and the order of the float additions into
+it follows the thread count (about 1e-7 relative).
 
     .venv/bin/python experiments/bench_distributed.py [--rounds R] [--out DIR] [-- study options]
 """
@@ -66,11 +71,28 @@ def differences(a: dict, b: dict) -> list[str]:
     return out
 
 
+def threads_of(options: list[str]) -> str:
+    return options[options.index("--jit-threads") + 1] if "--jit-threads" in options \
+        else str(cores())
+
+
+def largest_relative_difference(a: dict, b: dict) -> float:
+    worst = 0.0
+    for key in a.keys() & b.keys():
+        for f, v in a[key].items():
+            w = b[key].get(f)
+            if isinstance(v, float) and isinstance(w, float) and v != w:
+                worst = max(worst, abs(v - w) / max(abs(v), abs(w)))
+    return worst
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--rounds", type=int, default=1)
     p.add_argument("--out", default="results/bench_distributed")
     p.add_argument("--only", help="comma-separated configurations (default: all)")
+    p.add_argument("--no-warm-up", action="store_true",
+                   help="skip the untimed first run (Dr.Jit's kernel cache is warm)")
     p.add_argument("study", nargs=argparse.REMAINDER, help="-- then lowdisc study options")
     args = p.parse_args()
     study = [a for a in args.study if a != "--"]
@@ -81,22 +103,33 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     scratch = Path(tempfile.mkdtemp(prefix="bench-distributed-"))
     try:
-        warm = run_study(scratch / "warm-up", study)
-        print(f"warm-up (fills the kernel cache): {warm:.1f} s", flush=True)
-        reference = scores(scratch / "warm-up")
+        warm = None
+        if not args.no_warm_up:
+            warm = run_study(scratch / "warm-up", study)
+            print(f"warm-up (fills the kernel cache): {warm:.1f} s", flush=True)
+        reference: dict[str, dict] = {}       # Dr.Jit threads -> the first run's scores
+        differing: dict[str, tuple] = {}
+        across = 0.0
         times: dict[str, list[float]] = {k: [] for k in chosen}
         names = list(chosen)
         for r in range(args.rounds):
             for name in names[r % len(names):] + names[:r % len(names)]:
                 folder = scratch / f"{name}-{r}"
                 t = run_study(folder, study + chosen[name])
-                diff = differences(scores(folder), reference)
-                if diff:
+                mine = scores(folder)
+                threads = threads_of(chosen[name])
+                for other, theirs in reference.items():
+                    if other != threads:
+                        across = max(across, largest_relative_difference(mine, theirs))
+                diff = differences(mine, reference.setdefault(threads, mine))
+                if diff:    # reported, and the run kept for a look, not fatal
                     kept = out / f"differing-{name}-{r}"
                     shutil.rmtree(kept, ignore_errors=True)
                     shutil.copytree(folder, kept)
-                    raise SystemExit(f"{name}: {len(diff)} scores differ from the warm-up "
-                                     f"run's (kept in {kept}), e.g. " + "; ".join(diff[:3]))
+                    differing[name] = (len(diff), diff[:3], str(kept))
+                    print(f"{name}: {len(diff)} scores differ from the first run with "
+                          f"{threads} Dr.Jit threads (kept in {kept}), e.g. "
+                          + "; ".join(diff[:3]), flush=True)
                 shutil.rmtree(folder)
                 times[name].append(t)
                 print(f"round {r + 1}: {name}: {t:.1f} s", flush=True)
@@ -108,8 +141,14 @@ def main() -> int:
              "",
              f"Machine: {cpu_name()}, {cores()} cores; study options: "
              f"`{' '.join(study) or '(the quick study)'}`; median of {args.rounds} "
-             f"round(s), each configuration from an empty study folder, after a warm-up "
-             f"run that filled the kernel cache ({warm:.1f} s). Scores equal in every run.",
+             f"round(s), each configuration from an empty study folder, "
+             + (f"after a warm-up run that filled the kernel cache ({warm:.1f} s). "
+                if warm is not None else "on a warm kernel cache. ")
+             + ("Scores bit-identical between runs of the same Dr.Jit thread count"
+                if not differing else
+                "Scores differ from the first run of the same thread count in "
+                + ", ".join(f"{k} ({v[0]} fields, e.g. {v[1][0]})" for k, v in differing.items()))
+             + f"; across thread counts they differ by at most {across:.1e} relative.",
              "",
              "| configuration | options | wall time (s) | / serial-1 | / serial-all |",
              "|---|---|---|---|---|"]
@@ -122,7 +161,8 @@ def main() -> int:
     (out / "bench_distributed.md").write_text(text)
     (out / "bench_distributed.json").write_text(json.dumps(
         {"times": times, "median": med, "study": study, "cores": cores(),
-         "cpu": cpu_name(), "warm_up_s": warm}, indent=1))
+         "cpu": cpu_name(), "warm_up_s": warm, "across_threads_max_rel": across},
+        indent=1))
     print(text)
     return 0
 
