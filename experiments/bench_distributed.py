@@ -17,9 +17,10 @@ R`` the configurations run R times in a rotated order and the median is reported
 run's scores (RMSE, discrepancy: ``runner.scores``) are checked equal, bit for bit, to
 those of the first run with the same Dr.Jit thread count: where a job ran does not change
 what it measured. Across thread counts the largest relative difference is reported
-instead: Mitsuba's ``orthogonal`` renders 289 samples per pixel for 256, so a pixel's
+instead. Mitsuba's ``orthogonal`` renders 289 samples per pixel for 256, so a pixel's
 samples straddle the LLVM backend's work blocks and the order of the float additions into
-it follows the thread count (about 1e-7 relative).
+it follows the threads (about 1e-7 relative; with several threads it changes from run to
+run, which the report names); every other score is bit-stable.
 
     .venv/bin/python experiments/bench_distributed.py [--rounds R] [--out DIR] [-- study options]
 """
