@@ -6,7 +6,6 @@ calls."""
 from __future__ import annotations
 
 import os
-import platform
 
 from lowdisc import timing
 
@@ -20,15 +19,8 @@ def median_time(fn, repeats: int, warmup: bool = True, timer=timing.time_host) -
 
 
 def cpu_name() -> str:
-    """The CPU's model name (from /proc/cpuinfo where there is one)."""
-    try:
-        with open("/proc/cpuinfo") as info:
-            for line in info:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
+    """The CPU's model name (``lowdisc.timing.cpu_model``)."""
+    return timing.cpu_model()
 
 
 def cores() -> int:

@@ -31,6 +31,7 @@ that a benchmark can count kernels around each call and tests can use a fake clo
 
 from __future__ import annotations
 
+import functools
 import os
 import random
 import statistics
@@ -181,10 +182,8 @@ def machine() -> dict:
     or the GPU's name in a CUDA variant), ``jit_threads`` (Dr.Jit's worker threads, which
     render an LLVM kernel). Every study row records them, so that a report over rows from
     several machines can tell which times may be compared."""
-    import os
-    import platform
     import socket
-    info = {"host": socket.gethostname(), "device": _cpu_model() or platform.machine(),
+    info = {"host": socket.gethostname(), "device": cpu_model(),
             "jit_threads": os.cpu_count()}
     try:
         import drjit as dr
@@ -197,7 +196,11 @@ def machine() -> dict:
     return info
 
 
-def _cpu_model() -> str | None:
+@functools.lru_cache(maxsize=None)
+def cpu_model() -> str:
+    """The CPU's model name (from /proc/cpuinfo where there is one), else what platform
+    knows (read once per process)."""
+    import platform
     try:
         with open("/proc/cpuinfo") as f:
             for line in f:
@@ -205,9 +208,10 @@ def _cpu_model() -> str | None:
                     return line.split(":", 1)[1].strip()
     except OSError:
         pass
-    return None
+    return platform.processor() or platform.machine()
 
 
+@functools.lru_cache(maxsize=None)
 def _gpu_name() -> str | None:
     import subprocess
     try:
