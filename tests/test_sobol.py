@@ -142,3 +142,23 @@ def test_counts_capacities_and_index_ranges_are_checked():
         sobol.points(4, start=2 ** 32 - 2, order="gray")
     with pytest.raises(ValueError, match=r"n must be an integer in 1\.\.2\^32"):
         sobol.points(2.5)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "drjit"])
+def test_dimension_1_by_the_binomial_transform_equals_the_matrix_loop(backend):
+    # words(i, 1, bits) takes dimension 1 from dimension 0 in log2(bits) masked shifts
+    # (Pascal's triangle mod 2); it must be the generator-matrix product for every bit
+    # count and every index below 2^bits, including the all-ones and top-bit indices
+    v = sobol.direction_numbers(2)[1]
+    rng = np.random.default_rng(7)
+    if backend == "drjit":
+        pytest.importorskip("drjit")
+        UInt32 = jit_types().UInt32
+    for bits in range(1, 33):
+        top = (1 << bits) - 1
+        i = np.concatenate([rng.integers(0, top + 1, 4000, dtype=np.uint64),
+                            [0, 1, top, top >> 1, 1 << (bits - 1)]]).astype(np.uint32)
+        expected = sobol.matrix_words(i, v, bits)
+        got = sobol.words(UInt32(i) if backend == "drjit" else i, 1, bits)
+        assert np.array_equal(np.array(got, dtype=np.uint32), expected), bits
+    assert bits > sobol.PASCAL_FROM_BITS          # the shortcut itself was exercised

@@ -80,13 +80,46 @@ def words(index, dim: int, bits: int = BITS):
     _check_dim(dim)
     if dim == 0:
         return arrays.brev(index) if bits >= BITS else arrays.brev(index & ((1 << bits) - 1))
-    v = direction_numbers(dim + 1)[dim]
+    if dim == 1 and bits > PASCAL_FROM_BITS:
+        return second_from_first(words(index, 0, bits), bits)
+    return matrix_words(index, direction_numbers(dim + 1)[dim], bits)
+
+
+def matrix_words(index, v, bits: int = BITS):
+    """The XOR of the direction numbers ``v[k]`` over the set bits k < ``bits`` of
+    ``index``: one conditional XOR per bit, the generic form of every dimension."""
     if not arrays.is_jit(index):
         index = arrays.u32(index)
     x = index & 0
     for k in range(bits):
         # (0 - bit) is all ones when bit k is set: a branch-free conditional XOR.
         x = x ^ ((0 - ((index >> k) & 1)) & int(v[k]))
+    return x
+
+
+# Dimension 1's generator matrix (primitive polynomial x + 1, all initial numbers 1) is
+# Pascal's triangle mod 2: point i is the binomial transform of dimension 0's word
+# brev(i). With Lucas' theorem, C(a, b) is odd iff b's bits are a subset of a's, so the
+# transform factors over the bit positions of the exponent: one masked shift-XOR per bit
+# of the position, ceil(log2(bits)) steps (3 ops each, 5 steps at 32 bits) instead of
+# ``bits`` conditional XORs (4 ops each); dimension 0's brev(i) is computed for the pair
+# anyway (Dr.Jit reuses it). Up to this many index bits the loop is as short.
+PASCAL_FROM_BITS = 2
+_PASCAL_MASKS = (0x55555555, 0x33333333, 0x0F0F0F0F, 0x00FF00FF, 0x0000FFFF)
+
+
+def second_from_first(w0, bits: int = BITS):
+    """Sobol dimension 1's words from dimension 0's (``w0 = brev(i)``, i < 2^bits),
+    equal bit for bit to ``matrix_words`` with dimension 1's direction numbers
+    (tests/test_sobol.py). Bit p of w0 (from the top: position 31 - p) feeds bit q iff
+    the binomial coefficient of the two exponents is odd; step j moves the bits whose
+    exponent has bit j clear by 2^j toward the top. Only steps with 2^j < bits act on
+    words whose low 32 - bits bits are zero."""
+    x = w0 if arrays.is_jit(w0) else arrays.u32(w0)
+    for j, mask in enumerate(_PASCAL_MASKS):
+        if (1 << j) >= bits:
+            break
+        x = x ^ ((x & mask) << (1 << j))
     return x
 
 
