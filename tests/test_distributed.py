@@ -200,3 +200,110 @@ def test_a_worker_that_cannot_see_the_study_folder_says_so(tmp_path):
     with pytest.raises(distributed.ClusterError, match="cannot see the study folder"):
         distributed.run_group_task(group, {"mono": "x", "rgb": "y"}, None,
                                    str(tmp_path / "elsewhere"))
+
+
+# -- the executor itself: shared references, order, the workers' allocator ---------------
+
+@pytest.fixture(scope="module")
+def two_workers(variant):
+    from lowdisc.study import distributed
+    with distributed.Cluster(workers=2, jit_threads=1) as c:
+        yield c
+
+
+def _append(path, text, variant=None):
+    with open(path, "a") as f:
+        f.write(text + "\n")
+
+
+def _job_reading(need_file, log, name, variant):
+    assert Path(need_file).is_file(), "the job ran before the reference it needs"
+    _append(log, f"job {name}")
+    return [{"part": "p", "value": 1}]
+
+
+def _failing_make(variant):
+    raise ValueError("this reference cannot be made")
+
+
+class _Store:
+    def __init__(self, root):
+        self.root, self.put_rows = Path(root), {}
+        (self.root / "rows").mkdir(parents=True, exist_ok=True)
+
+    def put(self, job_id, rows):
+        assert job_id not in self.put_rows
+        self.put_rows[job_id] = rows
+
+
+def _execute(cluster, variant, groups, root):
+    import cloudpickle
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])   # the workers cannot
+    st = _Store(root)                                             # import this module
+    cluster.executor({"mono": variant, "rgb": variant})(
+        groups, st, None, lambda job: None, lambda job: None)
+    return st
+
+
+def test_a_shared_reference_is_made_once_before_the_groups_that_read_it(two_workers, variant,
+                                                                        tmp_path):
+    import functools
+    log, made = tmp_path / "log.txt", tmp_path / "reference.txt"
+    need = runner.Need("the reference", "mono",
+                       functools.partial(_append, made, "made"), cost=1)
+    groups = []
+    for g in range(4):             # four groups that may start together on two workers
+        jobs = [runner.Job(f"j{g}{k}", "p", "mono", "d",
+                           functools.partial(_job_reading, made, log, f"{g}{k}"),
+                           timing_group=f"g{g}", needs=(need,), cost=g + 1)
+                for k in range(2)]
+        groups.append(runner.Group(f"g{g}", jobs))
+    st = _execute(two_workers, variant, groups, tmp_path / "study")
+    assert made.read_text() == "made\n"                          # once, on one worker
+    assert sorted(st.put_rows) == sorted(j.id for g in groups for j in g.jobs)
+    assert len(log.read_text().splitlines()) == 8
+
+
+def test_a_reference_that_fails_fails_the_study_with_its_own_error(two_workers, variant,
+                                                                   tmp_path):
+    import functools
+    need = runner.Need("broken", "mono", _failing_make)
+    job = runner.Job("j", "p", "mono", "d",
+                     functools.partial(_job_reading, tmp_path / "x", tmp_path / "log", "j"),
+                     timing_group="g", needs=(need,))
+    with pytest.raises(ValueError, match="this reference cannot be made"):
+        _execute(two_workers, variant, [runner.Group("g", [job])], tmp_path / "study")
+    assert not (tmp_path / "log").exists()                       # the job never ran
+
+
+def test_groups_are_handed_out_costliest_first():
+    from lowdisc.study import distributed
+
+    def group(key, *costs):
+        return runner.Group(key, [runner.Job(f"{key}{i}", "p", "mono", "d", None, cost=c)
+                                  for i, c in enumerate(costs)])
+    groups = [group("a", 1, 1), group("b", 5), group("c", 1, 1), group("d", 0.5, 9)]
+    assert [g.key for g in distributed.costliest_first(groups)] == ["d", "b", "a", "c"]
+    # the study's costs put a 256 spp pattern group before a 4 spp one, and any render
+    # group before a point set's
+    assert runner.render_cost(3, 128 * 128 * 256) > runner.render_cost(3, 128 * 128 * 4)
+
+
+def test_workers_allocate_memory_as_a_serial_run_does(two_workers):
+    # a nanny's MALLOC_TRIM_THRESHOLD_ fixes glibc's mmap threshold at 128 KiB, which made
+    # the numpy-heavy jobs 1.3-1.7x slower on a worker than in-process
+    values = two_workers.client.run(os.environ.get, "MALLOC_TRIM_THRESHOLD_")
+    assert len(values) == 2 and set(values.values()) == {None}
+
+
+def test_a_worker_started_with_a_trim_threshold_sets_the_allocator_back(monkeypatch):
+    from lowdisc.study import distributed
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    assert distributed._allocator_as_in_process() is False       # nothing to undo
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")
+    import ctypes
+    try:
+        ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
+        pytest.skip("no glibc mallopt here")
+    assert distributed._allocator_as_in_process() is True

@@ -11,6 +11,13 @@ How it is laid out, and why:
   the whole group runs on one worker, in one process, in the runner's seeded order; the
   errors (RMSE) of different groups may come from any worker. Each row records the
   worker's host, CPU or GPU and Dr.Jit thread count (``lowdisc.timing.machine``).
+- **Shared references first, once each; then the costliest groups.** A reference image
+  that several groups read (the Cornell boxes' 4096 spp renders, the patterns' jittered
+  256 spp ones: ``runner.Need``) is a task of its own, above every group, and the groups
+  that read it are submitted once it is made; otherwise two workers starting two groups of one scene would
+  both render it (on the quick study, ~10 s of the ~150 s of work, twice). Groups are
+  then handed out longest first by their rough cost (``costliest_first``), so the run
+  does not end with one worker finishing a long group while the others idle.
 - **One group at a time per worker process.** Dr.Jit's LLVM backend already spreads one
   kernel over every core, and Mitsuba's variant and plugin registry are per process, not
   per thread; so a worker runs one group at a time (a process-wide lock, whatever the
@@ -31,6 +38,13 @@ How it is laid out, and why:
   are what make a job finished. A worker killed mid-group loses only that group's
   unfinished work: Dask reruns the task on another worker, and a killed client leaves a
   study that the next run resumes (partly finished groups are redone whole).
+- **The C allocator as in a serial run.** A Dask nanny starts its worker with
+  ``MALLOC_TRIM_THRESHOLD_=65536`` (to hand freed memory back to the system sooner), which
+  also switches off glibc's adaptive mmap threshold: every numpy array over 128 KiB is then
+  mapped and unmapped afresh, page faults and all, and the numpy-heavy jobs (discrepancy)
+  ran 1.3-1.7x slower than in-process. The LocalCluster is started without that variable;
+  a worker that has it anyway (a ``dask worker`` of your own) sets glibc's thresholds back
+  to the adaptive scheme's ceilings with ``mallopt`` (``_allocator_as_in_process``).
 - **GPUs.** With a ``cuda_ad_*`` variant, ``--workers N`` pins worker i to GPU i
   (``CUDA_VISIBLE_DEVICES``, set before the worker first touches CUDA); on a cluster of
   your own, start one worker per GPU with that variable set.
@@ -38,6 +52,7 @@ How it is laid out, and why:
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import socket
@@ -45,7 +60,7 @@ import sys
 import threading
 from pathlib import Path
 
-from .runner import Group, run_group
+from .runner import Group, Need, make_need, run_group
 
 ENV_VAR = "LOWDISC_SCHEDULER"
 MAX_WORKERS = 256
@@ -54,8 +69,11 @@ MAX_JIT_THREADS = 1024
 # how often Dask may retry a group whose worker died (its default, spelled out)
 ALLOWED_FAILURES = 3
 
+# the Dask setting that puts MALLOC_TRIM_THRESHOLD_ into a nanny's worker (None: not)
+NANNY_ENV_TRIM = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
+
 _worker_lock = threading.Lock()
-_worker_ready = {"jit_threads": None, "frozen": False}
+_worker_ready = {"jit_threads": None, "frozen": False, "allocator": False}
 
 
 class ClusterError(RuntimeError):
@@ -89,9 +107,35 @@ def _no_collections_from_the_memory_monitor() -> None:
             setattr(manager, name, False)
 
 
+# glibc's mallopt parameters, and the ceilings its adaptive scheme grows to on 64-bit
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_MMAP_CEILING = 32 << 20
+
+
+def _allocator_as_in_process() -> bool:
+    """Undo a nanny's ``MALLOC_TRIM_THRESHOLD_`` in this process: glibc fixes its mmap
+    threshold at 128 KiB once that variable is set, so every large numpy temporary costs
+    an mmap, page faults and an munmap. Raises the mmap threshold to 32 MiB and the trim
+    threshold to twice that, where the adaptive scheme of an unset variable would take
+    them after the first large frees. True if it changed anything."""
+    if "MALLOC_TRIM_THRESHOLD_" not in os.environ or not sys.platform.startswith("linux"):
+        return False
+    import ctypes
+    try:
+        libc = ctypes.CDLL(None)
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):      # not glibc (musl has no mallopt): leave it
+        return False
+    return bool(mallopt(_M_MMAP_THRESHOLD, _MMAP_CEILING)
+                and mallopt(_M_TRIM_THRESHOLD, 2 * _MMAP_CEILING))
+
+
 def _prepare_worker(jit_threads: int | None) -> None:
     import gc
     _no_collections_from_the_memory_monitor()
+    if not _worker_ready["allocator"]:
+        _allocator_as_in_process()
+        _worker_ready["allocator"] = True
     if jit_threads is not None and _worker_ready["jit_threads"] != jit_threads:
         import drjit as dr
         dr.set_thread_count(int(jit_threads))
@@ -102,8 +146,8 @@ def _prepare_worker(jit_threads: int | None) -> None:
         _worker_ready["frozen"] = True
 
 
-def run_group_task(group: Group, chosen: dict, jit_threads: int | None, root: str) -> dict:
-    """A Dask task: run one timing group on this worker; {job id: rows}."""
+def _on_this_worker(work, chosen: dict, jit_threads: int | None, root: str):
+    """``work(variant_for)`` on this worker, alone in its process, once it is set up."""
     with _worker_lock:
         if not (Path(root) / "rows").is_dir():
             raise ClusterError(f"the worker on {socket.gethostname()} cannot see the study "
@@ -114,7 +158,18 @@ def run_group_task(group: Group, chosen: dict, jit_threads: int | None, root: st
 
         def variant_for(colour: str) -> str:
             return variants.set_variant(chosen[colour])   # and registers lowdisc's plugins
-        return run_group(group, variant_for)
+        return work(variant_for)
+
+
+def run_group_task(group: Group, chosen: dict, jit_threads: int | None, root: str) -> dict:
+    """A Dask task: run one timing group on this worker; {job id: rows}."""
+    return _on_this_worker(functools.partial(run_group, group), chosen, jit_threads, root)
+
+
+def run_need_task(need: Need, chosen: dict, jit_threads: int | None, root: str) -> str:
+    """A Dask task: make one Need (a cached reference) on this worker; its key."""
+    _on_this_worker(functools.partial(make_need, need), chosen, jit_threads, root)
+    return need.key
 
 
 def _pin_gpu(index: int) -> str:
@@ -124,6 +179,13 @@ def _pin_gpu(index: int) -> str:
 
 # -- the client's side ---------------------------------------------------------------------
 
+def costliest_first(groups: list[Group]) -> list[Group]:
+    """The order in which groups are handed out: by falling ``Group.cost`` (ties in their
+    given order). Started first, the long groups cannot be what one worker is still busy
+    with while the others have nothing left (on the quick study the 256 spp pattern groups
+    take ~15 s and the smallest jobs 0.2 s)."""
+    return sorted(groups, key=lambda g: -g.cost)
+
 class DaskExecutor:
     """An executor for ``runner.run_jobs``: each timing group as one task on ``client``."""
 
@@ -132,14 +194,45 @@ class DaskExecutor:
 
     def __call__(self, groups, store, variant_for, started, finished) -> None:
         from distributed import as_completed
+        root = str(Path(store.root).resolve())
+        args = (self.chosen, self.jit_threads, root)
+        ranked = costliest_first(groups)
+        top = len(ranked) + 1
+        # The shared references first (above every group), each once. A group that reads
+        # one is submitted when it is made, not as a Dask dependency: Dask would then send
+        # every group of a scene to the worker that made its reference (data locality),
+        # piling one scene's groups onto one worker.
+        needs = {n.key: n for group in ranked for n in group.needs}
+        waiting = {key: [] for key in needs}         # need -> groups still waiting for it
+        blocked = {}                                 # group index -> needs it waits for
+        for index, group in enumerate(ranked):
+            keys = {n.key for n in group.needs}
+            if keys:
+                blocked[index] = keys
+                for key in keys:
+                    waiting[key].append(index)
+        made = {self.client.submit(run_need_task, need, *args, pure=False, priority=top,
+                                   key=f"lowdisc-need-{os.urandom(6).hex()}"): key
+                for key, need in needs.items()}
         futures = {}
-        for group in groups:
-            future = self.client.submit(run_group_task, group, self.chosen, self.jit_threads,
-                                        str(Path(store.root).resolve()), pure=False,
+
+        def submit(index):
+            future = self.client.submit(run_group_task, ranked[index], *args, pure=False,
+                                        priority=top - 1 - index,   # the costliest first
                                         key=f"lowdisc-group-{os.urandom(6).hex()}")
-            futures[future] = group
+            futures[future] = ranked[index]
+            return future
+        queue = as_completed([*made, *(submit(i) for i in range(len(ranked))
+                                       if i not in blocked)])
         try:
-            for future in as_completed(futures):
+            for future in queue:
+                if future in made:               # a reference: its groups may go now
+                    future.result()              # (its error, if it failed, is raised)
+                    for index in waiting[made[future]]:
+                        blocked[index].discard(made[future])
+                        if not blocked[index]:
+                            queue.add(submit(index))
+                    continue
                 group = futures[future]
                 results = future.result()      # a job's exception is raised here, as is
                 for job in group.jobs:         # Dask's KilledWorker after its retries
@@ -147,7 +240,7 @@ class DaskExecutor:
                     store.put(job.id, results[job.id])
                     finished(job)
         finally:
-            for future in futures:
+            for future in [*futures, *made]:
                 future.cancel()
 
 
@@ -175,9 +268,13 @@ class Cluster:
             n = int(self.workers)
             if self.jit_threads is None:       # the cores shared out, not oversubscribed
                 self.jit_threads = max(1, (os.cpu_count() or 1) // n)
-            # memory_limit=0: no memory monitor, whose collections could run mid-trace
-            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                         memory_limit=0, dashboard_address=None, **quiet)
+            # memory_limit=0: no memory monitor, whose collections could run mid-trace;
+            # no MALLOC_TRIM_THRESHOLD_ in the workers' environment (the module's notes)
+            import dask
+            with dask.config.set({NANNY_ENV_TRIM: None}):
+                self._cluster = LocalCluster(n_workers=n, threads_per_worker=1,
+                                             processes=True, memory_limit=0,
+                                             dashboard_address=None, **quiet)
             self.client = Client(self._cluster)
             if (self.variant or "").startswith("cuda"):
                 names = sorted(self.client.scheduler_info()["workers"].items(),

@@ -24,7 +24,7 @@ import numpy as np
 from .. import atomic, images
 from .parts import Part, bind, runnable
 from .reporting import group, label_axes, pyplot, save_plot
-from .runner import Job
+from .runner import Job, render_cost
 from .specs import SamplerSpec, spec
 
 FIG12_ROUNDS = 4
@@ -177,7 +177,11 @@ def jobs(config, job_id, out_dir) -> list[Job]:
                                 max_spp=config.adaptive_max_spp,
                                 replicates=config.adaptive_replicates,
                                 seeds=config.seeds, out_dir=out_dir),
-                           timing_group=f"adaptive {scene} {config.adaptive_size}px"))
+                           timing_group=f"adaptive {scene} {config.adaptive_size}px",
+                           cost=render_cost(len(config.seeds) * (len(config.adaptive_uniform_spp)
+                                                                 + config.adaptive_replicates),
+                                            config.adaptive_size ** 2
+                                            * config.adaptive_max_spp)))
     return out
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from .. import images
 from .parts import Part, bind
 from .reporting import group, label_axes, pyplot, save_plot
-from .runner import Job
+from .runner import Job, Need, render_cost
 from .specs import SamplerSpec, spec
 
 LIGHT_SCENES = {            # scene -> colour mode it needs, reference kind
@@ -79,6 +79,20 @@ def reference(scene: str, size: int, out_dir: Path,
         return timed_render(loaded, REFERENCE_SEED)[0]
     return (cached_reference(path, render),
             f"independent, {spp} spp, area sampling (light itself hidden)")
+
+
+def make_reference(scene: str, size: int, out_dir: Path, spp: int, *, variant: str) -> None:
+    reference(scene, size, out_dir, spp)
+
+
+def reference_needs(scene: str, size: int, out_dir: Path, spp: int) -> tuple:
+    """The reference render a scene's jobs share (none for a plane: its own is exact)."""
+    colour, kind = LIGHT_SCENES[scene][:2]
+    if kind == "exact":
+        return ()
+    return (Need(f"light reference {scene} {size}px {spp}spp", colour,
+                 bind(make_reference, scene, size, out_dir, spp),
+                 cost=render_cost(1, size * size * spp)),)
 
 
 def render_job(scene: str, spec: SamplerSpec, spp: int, strategy: str, *, seeds,
@@ -211,7 +225,11 @@ def jobs(config, job_id, out_dir) -> list[Job]:
                                         seeds=config.seeds, repeats=config.repeats,
                                         size=config.light_size, out_dir=out_dir,
                                         reference_spp=config.light_reference_spp),
-                                   timing_group=f"light {scene} {config.light_size}px {n}spp"))
+                                   timing_group=f"light {scene} {config.light_size}px {n}spp",
+                                   needs=reference_needs(scene, config.light_size, out_dir,
+                                                         config.light_reference_spp),
+                                   cost=render_cost(len(config.seeds) * config.repeats,
+                                                    config.light_size ** 2 * n)))
     out.append(Job(job_id(colour="rgb", kind="sphere_points", counts=[256, 1024]),
                    "lights", "rgb", "spherical-triangle point figures",
                    bind(figures_job, out_dir=out_dir)))

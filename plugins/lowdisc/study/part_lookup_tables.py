@@ -21,7 +21,7 @@ import numpy as np
 from .. import timing
 from . import paper
 from .parts import Part, bind, runnable
-from .runner import Job
+from .runner import Job, render_cost
 from .specs import SamplerSpec, spec
 
 
@@ -77,7 +77,8 @@ def jobs(config, job_id, out_dir) -> list[Job]:
                 out.append(Job(jid, "tables", "mono", f"table {pattern} {label} {n} spp",
                                bind(table_job, pattern, spec(label), n, size=config.size,
                                     repeats=config.repeats),
-                               timing_group=f"table {pattern} {config.size}px {n}spp"))
+                               timing_group=f"table {pattern} {config.size}px {n}spp",
+                               cost=render_cost(config.repeats + 1, config.size ** 2 * n)))
     return out
 
 

@@ -24,7 +24,7 @@ from .. import images, patterns
 from . import paper
 from .parts import Part, bind
 from .reporting import fmt, group, order
-from .runner import Job
+from .runner import Job, Need, render_cost
 from .specs import SamplerSpec, spec
 
 PAPER_REFERENCE_SPP = 256
@@ -51,6 +51,16 @@ def paper_reference(pattern: str, size: int, out_dir: Path) -> np.ndarray:
         scene = load_pattern_scene(pattern, spec("stratified"), PAPER_REFERENCE_SPP, size)
         return timed_render(scene, PAPER_REFERENCE_SEED)[0]
     return cached_reference(path, render)
+
+
+def make_paper_reference(pattern: str, size: int, out_dir: Path, *, variant: str) -> None:
+    paper_reference(pattern, size, out_dir)
+
+
+def paper_reference_need(pattern: str, size: int, out_dir: Path) -> Need:
+    return Need(f"paper reference {pattern} {size}px", "mono",
+                bind(make_paper_reference, pattern, size, out_dir),
+                cost=render_cost(1, size * size * PAPER_REFERENCE_SPP))
 
 
 def render_job(pattern: str, spec: SamplerSpec, spp: int, *, seeds, repeats: int, size: int,
@@ -86,13 +96,17 @@ def pixel_point_sets(spec: SamplerSpec, spp: int, pixels: int, seed: int = 0) ->
     return np.stack([np.array(p.x), np.array(p.y)], axis=-1).reshape(pixels, n, 2)
 
 
+DISCREPANCY_DRAWS = 65536     # random boxes of the paper's discrepancy estimator
+
+
 def pointset_job(spec: SamplerSpec, spp: int, *, pixels: int, variant: str) -> list[dict]:
     """Discrepancy of the per-pixel point sets: exact D*, L2-star, the paper's estimator."""
     from ..metrics import discrepancy
     sets = pixel_point_sets(spec, spp, pixels).astype(np.float64)
     star = [discrepancy.star_discrepancy(s) for s in sets]
     l2 = [discrepancy.l2_star_discrepancy(s) for s in sets]
-    paper = [discrepancy.paper_discrepancy(s, draws=65536, seed=i) for i, s in enumerate(sets)]
+    paper = [discrepancy.paper_discrepancy(s, draws=DISCREPANCY_DRAWS, seed=i)
+             for i, s in enumerate(sets)]
     return [{
         "part": "pointsets", "sampler": spec.label, "type": spec.type,
         "scramble": spec.scramble, "group": spec.group, "paper_name": spec.paper_name,
@@ -125,7 +139,10 @@ def render_jobs(config, job_id, out_dir) -> list[Job]:
             jobs.append(Job(jid, "patterns", "mono", f"{pattern} {label} {n} spp",
                             bind(render_job, pattern, spec(label), n, seeds=config.seeds,
                                  repeats=config.repeats, size=config.size, out_dir=out_dir),
-                            timing_group=f"render {pattern} {config.size}px {n}spp"))
+                            timing_group=f"render {pattern} {config.size}px {n}spp",
+                            needs=(paper_reference_need(pattern, config.size, out_dir),),
+                            cost=render_cost(len(config.seeds) * config.repeats,
+                                             config.size ** 2 * n)))
     return jobs
 
 
@@ -136,7 +153,10 @@ def jobs(config, job_id, out_dir) -> list[Job]:
             jid = job_id(colour="mono", kind="pointset", sampler=label, spp=n,
                          pixels=config.discrepancy_pixels)
             out.append(Job(jid, "pointsets", "mono", f"discrepancy {label} {n}",
-                           bind(pointset_job, spec(label), n, pixels=config.discrepancy_pixels)))
+                           bind(pointset_job, spec(label), n, pixels=config.discrepancy_pixels),
+                           # about twice a render's cost per point scored (measured)
+                           cost=render_cost(1, 2 * config.discrepancy_pixels
+                                            * (DISCREPANCY_DRAWS + n * n))))
     return out
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import benchmark_scenes as bs
 from .parts import Part, bind, runnable
-from .runner import Job
+from .runner import Job, Need, render_cost
 
 
 def _scenes() -> tuple:
@@ -48,6 +48,10 @@ def _reference(scene: str, size: int, config, out_dir, variant: str) -> bs.Refer
     return ref
 
 
+def make_reference(scene: str, size: int, config, out_dir, *, variant: str) -> None:
+    _reference(scene, size, config, out_dir, variant)
+
+
 def scene_job(scene: str, size: int, spp: int, config, out_dir, *, variant: str) -> list[dict]:
     ref = _reference(scene, size, config, out_dir, variant)
     rows = bs.compare(scene, size, spp, _samplers(config), config.scene_seeds, ref)
@@ -65,7 +69,16 @@ def jobs(config, job_id, out_dir) -> list[Job]:
                          ref=[config.scene_ref_renders, config.scene_ref_spp])
             out.append(Job(jid, "scenes", "rgb", f"scene {scene} {n} spp, every sampler",
                            bind(scene_job, scene, config.scene_size, n, config, out_dir),
-                           timing_group=f"scenes {scene} {config.scene_size}px {n}spp"))
+                           timing_group=f"scenes {scene} {config.scene_size}px {n}spp",
+                           needs=(Need(f"scene reference {scene} {config.scene_size}px "
+                                       f"{config.scene_ref_renders}x{config.scene_ref_spp}spp",
+                                       "rgb", bind(make_reference, scene, config.scene_size,
+                                                   config, out_dir),
+                                       cost=render_cost(config.scene_ref_renders,
+                                                        config.scene_size ** 2
+                                                        * config.scene_ref_spp)),),
+                           cost=render_cost(len(_samplers(config)) * config.scene_seeds,
+                                            config.scene_size ** 2 * n)))
     return out
 
 

@@ -46,6 +46,30 @@ from . import store as result_store
 from .store import ResultStore
 
 
+# A render's fixed cost (scene load, trace, launches) in samples: ~0.15 s at the ~13 M
+# samples/s of one core (the quick study's jobs, measured on a 2-core AMD EPYC).
+RENDER_OVERHEAD = 2e6
+
+
+def render_cost(renders: int, samples: int) -> float:
+    """A job's rough cost in samples: ``renders`` renders of ``samples`` samples each."""
+    return float(renders) * (RENDER_OVERHEAD + float(samples))
+
+
+@dataclass(frozen=True)
+class Need:
+    """Work that several jobs share and that none of them times: a reference image cached
+    in the study directory. ``make(variant)`` leaves it there (at once, if it is there
+    already); the jobs that need it read it, and make it themselves if it is missing, so
+    the serial runner never calls ``make``. An executor with several workers runs each
+    need once, first, as its own task: otherwise two workers starting two groups of one
+    scene would both render its reference."""
+    key: str                     # one per cached file (its name, less the variant)
+    colour: str                  # the colour mode it is made in, as a job's
+    make: Callable[[str], object] = field(compare=False, hash=False)
+    cost: float = 1.0            # as Job.cost (render_cost)
+
+
 @dataclass
 class Job:
     id: str
@@ -54,6 +78,11 @@ class Job:
     description: str
     run: Callable[[str], list]   # called with the variant name; returns rows
     timing_group: str | None = None   # jobs whose times are compared (None: with no other)
+    needs: tuple = ()      # Needs the job reads (made first where groups run in parallel)
+    # A rough cost (``render_cost``): only its order matters, so that an executor with
+    # several workers starts the longest groups first and no worker is left with a long
+    # group at the end while the others idle.
+    cost: float = 1.0
 
 
 @dataclass
@@ -61,6 +90,15 @@ class Group:
     """Jobs whose times are compared with each other: they run together, in one process."""
     key: str                  # the jobs' timing_group, or the id of a job alone
     jobs: list = field(default_factory=list)
+
+    @property
+    def cost(self) -> float:
+        return float(sum(job.cost for job in self.jobs))
+
+    @property
+    def needs(self) -> tuple:
+        """The Needs of its jobs, each once, in the order first named."""
+        return tuple(dict.fromkeys(n for job in self.jobs for n in job.needs))
 
 
 # Row fields that depend on when and where a job ran (times, ratios of times, the machine),
@@ -131,6 +169,12 @@ def run_group(group: Group, variant_for: Callable[[str], str],
         if on_job is not None:
             on_job(job, rows)
     return results
+
+
+def make_need(need: Need, variant_for: Callable[[str], str]) -> None:
+    """Make one Need in this process (in its colour mode's variant), then free its scene."""
+    need.make(variant_for(need.colour))
+    free_garbage()
 
 
 def run_serial(groups: list[Group], store: ResultStore, variant_for, started, finished):
