@@ -13,7 +13,9 @@ and reports wall times and their ratios:
 
 A first, untimed run fills Dr.Jit's kernel cache, so that no configuration pays the
 compilation for the others (``--no-warm-up`` when it is warm already). With ``--rounds
-R`` the configurations run R times in a rotated order and the median is reported. Every
+R`` the configurations run R times in a rotated order; the table gives each configuration's
+median time and the median over rounds of its ratio to the same round's ``serial-1``
+(paired: both ran under the same load, which on a shared machine drifts between rounds). Every
 run's scores (RMSE, discrepancy: ``runner.scores``) are checked equal, bit for bit, to
 those of the first run with the same Dr.Jit thread count: where a job ran does not change
 what it measured. Across thread counts the largest relative difference is reported
@@ -138,6 +140,10 @@ def main() -> int:
         shutil.rmtree(scratch, ignore_errors=True)
     med = {k: statistics.median(v) for k, v in times.items()}
     base = med.get("serial-1")
+    # each round's ratio to that round's serial-1 (side by side, under the same load),
+    # and their median: steadier than a ratio of medians on a shared machine
+    paired = {k: [t / s for t, s in zip(v, times["serial-1"])] for k, v in times.items()
+              if "serial-1" in times}
     lines = [f"# The study on a LocalCluster against in-process",
              "",
              f"Machine: {cpu_name()}, {cores()} cores; study options: "
@@ -151,17 +157,21 @@ def main() -> int:
                 + ", ".join(f"{k} ({v[0]} fields, e.g. {v[1][0]})" for k, v in differing.items()))
              + f"; across thread counts they differ by at most {across:.1e} relative.",
              "",
-             "| configuration | options | wall time (s) | / serial-1 | / serial-all |",
-             "|---|---|---|---|---|"]
+             "| configuration | options | wall time (s), median | per round | / serial-1 "
+             "(median of the rounds' ratios) | per round | / serial-all |",
+             "|---|---|---|---|---|---|---|"]
     for name, t in med.items():
-        r1 = f"{t / base:.2f}" if base else "-"
+        r1 = f"{statistics.median(paired[name]):.2f}" if name in paired else "-"
+        each = ", ".join(f"{x:.2f}" for x in paired.get(name, [])) or "-"
         ra = f"{t / med['serial-all']:.2f}" if "serial-all" in med else "-"
         lines.append(f"| {name} | `{' '.join(chosen[name]) or '(default)'}` | {t:.1f} | "
-                     f"{r1} | {ra} |")
+                     + ", ".join(f"{x:.1f}" for x in times[name])
+                     + f" | {r1} | {each} | {ra} |")
     text = "\n".join(lines) + "\n"
     (out / "bench_distributed.md").write_text(text)
     (out / "bench_distributed.json").write_text(json.dumps(
-        {"times": times, "median": med, "study": study, "cores": cores(),
+        {"times": times, "median": med, "ratio_to_serial_1": paired, "study": study,
+         "cores": cores(),
          "cpu": cpu_name(), "warm_up_s": warm, "across_threads_max_rel": across},
         indent=1))
     print(text)
