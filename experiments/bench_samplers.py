@@ -73,12 +73,13 @@ def zoneplate(sampler: dict, spp: int):
 
 
 def config_label(config: dict) -> str:
-    return config["type"] + (f"-{config['scramble']}" if "scramble" in config else "")
+    return config["type"] + (f"-{config['scramble']}" if "scramble" in config else "") \
+        + (f"-{config['layout']}" if "layout" in config else "")
 
 
 # Selectable with --samplers only: Halton with exact per-digit Owen scrambling, its default
-# before "affine".
-EXTRA = ({"type": "halton", "scramble": "owen"},)
+# before "affine"; Sobol with its 4D block layout (issue 12's time target names it).
+EXTRA = ({"type": "halton", "scramble": "owen"}, {"type": "sobol", "layout": "4d"})
 
 
 SCENES = {"cornell_box": ("rgb", cornell), "zoneplate": ("mono", zoneplate)}
