@@ -33,6 +33,18 @@ def jit_variant(colour: str) -> str:
     return f"{JIT_BACKEND}_ad_{colour}"
 
 
+@pytest.fixture(scope="module")
+def variant():
+    """The tests' JIT variant in mono (llvm_ad_mono, or cuda_ad_mono with
+    LOWDISC_TEST_BACKEND=cuda), for the study's tests; skips, saying why, where it cannot
+    run. A test module may define its own ``variant`` instead."""
+    from lowdisc import variants
+    try:
+        return variants.in_colour(jit_variant("mono"), "mono")
+    except variants.VariantError as err:
+        pytest.skip(str(err))
+
+
 def jit_types():
     """Dr.Jit's array types of the tests' backend (``drjit.llvm`` or ``drjit.cuda``)."""
     return importlib.import_module(f"drjit.{JIT_BACKEND}")

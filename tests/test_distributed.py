@@ -11,7 +11,6 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import jit_variant
 
 pytest.importorskip("mitsuba")
 pytest.importorskip("distributed")
@@ -26,15 +25,6 @@ def study_args(out, variant, *extra):
     return ["study", "--out", str(out), "--variant", variant, "--parts", "patterns",
             "--samplers", "sobol,independent,halton", "--size", "32", "--spp", "4,16",
             "--repeats", "2", "--quiet", *extra]
-
-
-@pytest.fixture(scope="module")
-def variant():
-    from lowdisc import variants
-    try:
-        return variants.in_colour(jit_variant("mono"), "mono")
-    except variants.VariantError as err:
-        pytest.skip(str(err))
 
 
 def _run(args):

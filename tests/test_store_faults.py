@@ -37,15 +37,6 @@ def tiny_config():
 
 
 @pytest.fixture(scope="module")
-def variant():
-    from lowdisc import variants
-    try:
-        return variants.in_colour(jit_variant("mono"), "mono")
-    except variants.VariantError as err:
-        pytest.skip(str(err))
-
-
-@pytest.fixture(scope="module")
 def template(tmp_path_factory, variant):
     """A finished tiny study (2 renders, 2 point sets), run under UMASK."""
     out = tmp_path_factory.mktemp("template")

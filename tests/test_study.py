@@ -3,7 +3,6 @@
 import json
 
 import pytest
-from conftest import jit_variant
 
 pytest.importorskip("mitsuba")
 
@@ -19,15 +18,6 @@ def tiny_config():
     c.parts = ("patterns",)
     c.discrepancy_pixels = 2
     return c
-
-
-@pytest.fixture
-def variant():
-    from lowdisc import variants
-    try:
-        return variants.in_colour(jit_variant("mono"), "mono")
-    except variants.VariantError as err:
-        pytest.skip(str(err))
 
 
 def test_study_writes_data_then_report_and_resumes(tmp_path, variant):
