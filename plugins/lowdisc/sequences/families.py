@@ -268,10 +268,15 @@ def _parse_layout(value, label):
     return sobol.check_layout(value, label)
 
 
+def _parse_blue_noise(value, label):
+    return sobol.check_blue_noise(value, label)
+
+
 # --- the built-in families, in the order lists show them ---------------------------------
 
 register(Family("sobol", sobol, count_limit=hashing.MAX_COUNT, net_at_powers_of_two=True,
-                properties=(Property("layout", _parse_layout),)))
+                properties=(Property("layout", _parse_layout),
+                            Property("blue_noise", _parse_blue_noise))))
 register(Family(
     "gfsr", gfsr, count_limit=gfsr.MAX_CAPACITY,
     properties=(Property("trinomial", _parse_trinomial), Property("delay", _parse_delay)),

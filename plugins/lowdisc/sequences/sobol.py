@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import validation
-from . import arrays, hashing
+from . import arrays, hashing, zorder
 
 MAX_DIM = 1024
 BITS = 32
@@ -235,8 +235,18 @@ def check_layout(layout, label: str = "layout") -> str:
     return layout
 
 
+def check_blue_noise(value, label: str = "blue_noise") -> bool:
+    """``value`` if it is a bool, else ValueError naming ``label`` (XML
+    ``<boolean name="blue_noise" value="true"/>``, or True / False in a dict)."""
+    if not isinstance(value, bool):
+        raise ValueError(f"{label} must be a boolean (true or false; in a dict True or "
+                         f"False), got {value!r}")
+    return value
+
+
 def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = None,
-                pixel=0, base=None, layout: str = DEFAULT_LAYOUT, **params):
+                pixel=0, base=None, layout: str = DEFAULT_LAYOUT, blue_noise: bool = False,
+                zorder_levels: int = 0, **params):
     """Words of dimension pair ``pair`` of sample ``j`` of the pixel keyed ``key``.
 
     ``layout="2d"`` (padding in pairs): every pair reads the 2D (0, 2)-sequence formed by
@@ -271,11 +281,33 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     ``base`` (optional) replaces the computation of the unscrambled point words by a
     function of the index, e.g. a look-up table of ``base_words`` (``lowdisc.mitsuba_plugins``'s
     ``table`` option); the result is identical.
+
+    ``blue_noise=True`` (the sampler's ``blue_noise`` option; ``sequences.zorder``): the
+    pixels share one randomised sequence instead of one each. ``pixel`` is then the
+    pixel's Morton code within its tile of 2^zorder_levels x 2^zorder_levels pixels and
+    ``key`` the tile's key (the same for all its pixels); pair (or block) p reads index
+    ``zorder.sample_index(j, pixel, zorder_levels, bits, key_p)``: the pixel's own aligned
+    block of 2^bits indices, placed along the Z curve by a nested random permutation of
+    the Morton digits, with the sample bits shuffled by a nested shuffle, both keyed per
+    pair, and the point Owen-scrambled (or shifted) by a per-pair key, not per pixel.
+    ``scramble="none"``: pair 0 in plain Morton order, later pairs through fixed keyed
+    permutations, no point scramble. No look-up table (``base``) serves this layout: its
+    indices span the whole tile.
     """
     bits = index_bits(hashing.check_capacity(check_count(n), capacity))
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
     check_layout(layout)
+    if check_blue_noise(blue_noise):
+        if base is not None:
+            raise ValueError("blue_noise: a look-up table cannot serve the blue-noise "
+                             "layout (its indices span the whole tile of pixels)")
+        if not validation.is_int(zorder_levels) or \
+                not 0 <= zorder_levels <= (32 - bits) // 2:
+            raise ValueError(f"zorder_levels must be an integer in 0..{(32 - bits) // 2} "
+                             f"(2 levels + {bits} index bits <= 32), got {zorder_levels!r}")
+        return _pixel_words_zorder(j, pair, bits, scramble, key, pixel, int(zorder_levels),
+                                   layout)
     if layout == "4d":
         return _pixel_words_4d(j, pair, bits, scramble, key, pixel, base)
     if scramble == "none":
@@ -324,3 +356,41 @@ def _pixel_words_4d(j, pair, bits: int, scramble: str, key, pixel, base):
     c = 2 * slot if static else hashing.word(2, like=j) * slot
     return (hashing.scramble_base2(w0, scramble, bk ^ (c + 0x2)),
             hashing.scramble_base2(w1, scramble, bk ^ (c + 0x3)))
+
+
+def _pixel_words_zorder(j, pair, bits: int, scramble: str, key, code, levels: int,
+                        layout: str):
+    """``pixel_words`` with ``blue_noise=True``, either layout: "2d" reads the 2D
+    (0, 2)-sequence (Sobol dimensions 0, 1) in every pair, "4d" the 4D Sobol point of
+    block pair >> 1 (dimensions 0, 1 in slot 0, 2, 3 in slot 1), keyed as the plain
+    layouts key them but with the tile's key in place of the pixel's."""
+    total = 2 * levels + bits
+    four = layout == "4d"
+    static = validation.is_int(pair)
+    group, slot = (pair >> 1, pair & 1) if four else (pair, 0)
+    if scramble == "none":
+        if static and group == 0:
+            i = zorder.identity_index(j, code, levels, bits)
+        else:
+            gk = hashing.hash_words(hashing.word(group, like=j), 0xD1CE)
+            i = zorder.sample_index(j, code, levels, bits, gk)
+            if not static:
+                i = arrays.select(group == 0, zorder.identity_index(j, code, levels, bits),
+                                  i)
+    else:
+        gk = hashing.hash_combine(key, group)
+        i = zorder.sample_index(j, code, levels, bits, gk ^ 0x1)
+    if not four:
+        w0, w1 = words(i, 0, total), words(i, 1, total)
+    elif static:
+        w0, w1 = (words(i, 0, total), words(i, 1, total)) if slot == 0 else \
+            (words(i, 2, total), words(i, 3, total))
+    else:
+        odd = slot == 1
+        w0 = arrays.select(odd, words(i, 2, total), words(i, 0, total))
+        w1 = arrays.select(odd, words(i, 3, total), words(i, 1, total))
+    if scramble == "none":
+        return w0, w1
+    c = (2 * slot if static else hashing.word(2, like=j) * slot) if four else 0
+    return (hashing.scramble_base2(w0, scramble, gk ^ (c + 0x2)),
+            hashing.scramble_base2(w1, scramble, gk ^ (c + 0x3)))
