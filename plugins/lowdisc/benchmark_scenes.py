@@ -56,10 +56,12 @@ SCENES = {s.name: s for s in (
                "the Cornell box in a spectral variant (a wavelength sample per path)"),
 )}
 
-# The samplers compared: lowdisc's (sobol in its default layout and in both layouts) and
-# Mitsuba's built-ins, as (label, type, extra properties).
+# The samplers compared: lowdisc's (sobol in its default layout, in both layouts and with
+# blue-noise error, sobol-bn: ``load`` binds its film) and Mitsuba's built-ins, as
+# (label, type, extra properties).
 LOWDISC = (("sobol", "sobol", {}), ("sobol-2d", "sobol", {"layout": "2d"}),
-           ("sobol-4d", "sobol", {"layout": "4d"}), ("halton", "halton", {}),
+           ("sobol-4d", "sobol", {"layout": "4d"}),
+           ("sobol-bn", "sobol", {"blue_noise": True}), ("halton", "halton", {}),
            ("lattice", "lattice", {}), ("hammersley", "hammersley", {}))
 MITSUBA = (("independent", "independent", {}), ("stratified", "stratified", {}),
            ("multijitter", "multijitter", {}), ("ldsampler", "ldsampler", {}),
@@ -188,13 +190,14 @@ def scores(imgs, ref: Reference) -> dict:
 
 
 def compare(name: str, size: int, spp: int, samplers, seeds: int, ref: Reference,
-            max_depth: int = 8) -> list[dict]:
+            max_depth: int = 8, keep_images: bool = False) -> list[dict]:
     """One timing group: every sampler of ``samplers`` (labels; ``independent`` among
     them, the time base) on scene ``name`` at ``spp``. Each is warmed up, then rendered in
     ``seeds`` rounds (seeds 0 .. seeds-1), each round in a new seeded random order
     (``lowdisc.timing.interleaved``); the images of the rounds are scored against ``ref``
     and the time ratio to independent is the median over rounds of the ratio within a
-    round (paired). Returns one row per sampler."""
+    round (paired). Returns one row per sampler (with ``keep_images``, each row's
+    ``images`` holds its seed images, (H, W, C) float64, seed order)."""
     import functools
     from . import timing
     from .study.scored_renders import render_scene
@@ -221,6 +224,8 @@ def compare(name: str, size: int, spp: int, samplers, seeds: int, ref: Reference
                      "time_ratio": ratio, **sc,
                      "eq_time_rel_rmse": sc["rel_rmse"] * math.sqrt(ratio),
                      "ref_renders": ref.renders, "ref_spp": ref.spp})
+        if keep_images:
+            rows[-1]["images"] = imgs
     return rows
 
 

@@ -45,10 +45,15 @@ from .tracing import render_guard
 
 
 def _lowdisc_sampler(scene, sensor_index=0):
-    sampler = scene.sensors()[sensor_index].sampler()
+    """The sensor's lowdisc sampler; one that cannot render without its film (sobol's
+    ``blue_noise``) is bound to the sensor's film here, as ``bind_film`` would."""
+    sensor = scene.sensors()[sensor_index]
+    sampler = sensor.sampler()
     if not hasattr(sampler, "set_sample_offset"):
         raise TypeError(f"this needs a lowdisc sampler (sobol, gfsr, lattice, hammersley, "
                         f"halton); the scene's sampler is {type(sampler).__name__}")
+    if sampler.needs_film():
+        sampler.bind_film(sensor.film())
     return sampler
 
 

@@ -47,7 +47,7 @@ import mitsuba as mi
 import numpy as np
 
 from .. import sequences
-from ..sequences import arrays, hashing
+from ..sequences import arrays, hashing, zorder
 from .. import validation
 
 
@@ -73,6 +73,28 @@ def _parse_table_max_mb(name: str, value) -> float:
         raise ValueError(f"{name} sampler: table_max_mb must be a finite number > 0 (MiB, "
                          f"the largest look-up table it may build), got {value!r}")
     return float(value)
+
+
+BLUE_NOISE_UNBOUND = (
+    "lowdisc {name} sampler: blue_noise=true orders the pixels along a Morton (Z) curve, "
+    "so it needs the image's width and height, and no film is bound to this sampler: a "
+    "Python sampler cannot see its sensor, and the wavefront size (pixels x spp) does not "
+    "give the width. Call lowdisc.bind_film(scene) once after loading the scene "
+    "(lowdisc.mitsuba_plugins.scenes.load_scene and the benchmark loaders do it for "
+    "you), or set blue_noise to false.")
+
+BLUE_NOISE_NOT_A_PASS = (
+    "lowdisc {name} sampler: blue_noise=true: this wavefront of {size} lanes is not a pass "
+    "over the bound film ({width}x{height} pixels, {spp} samples each), so its lanes "
+    "cannot be given pixel coordinates; bind the sampler to the film it renders "
+    "(lowdisc.bind_film(scene)).")
+
+def blue_noise_key(seed, base_seed, tile):
+    """The key of tile ``tile`` (row-major tile number, 0 when the image is one tile) under
+    the render seed ``seed`` and the sampler's ``seed`` property ``base_seed``: the same
+    for every pixel of the tile (``sequences.zorder``). Four words, so it never equals a
+    pixel key of the default layout (three)."""
+    return hashing.hash_words(seed, base_seed, tile, 0xB1E)
 
 
 MULTIPASS_MESSAGE = (
@@ -120,6 +142,10 @@ def _read_properties(family: sequences.Family, props) -> dict:
     if family.own_table is not None and not table:
         raise ValueError(f"{name} sampler: table must be true: {family.own_table.why}")
     table_max_mb = _parse_table_max_mb(name, get("table_max_mb", family.table_max_mb))
+    if params.get("blue_noise") and table:
+        raise ValueError(f"{name} sampler: blue_noise and table cannot both be true: a "
+                         "look-up table holds one pixel's indices, and the blue-noise "
+                         "layout reads indices across the whole image")
     max_count = validation.check_int(get("max_sample_count", 0), f"{name} sampler: "
                                  "max_sample_count", 0, limit,
                                  what=f"{_power_text(limit)} (0: the sample count)")
@@ -170,12 +196,31 @@ class LowdiscSampler:
         self._static_dim = None
         self._film = None          # bind_film: the film whose pixels the wavefront covers
         self._per_pass = None      # samples per pixel in each of Mitsuba's passes
+        self._zorder = None        # blue_noise: per lane, the pixel's Morton code in its tile
+        self._zlevels = 0          # blue_noise: the Morton levels of a tile
+        self._zorder_error = None  # blue_noise: why the last seed could not lay pixels out
+        if self.blue_noise and not self._jit:
+            raise ValueError(
+                f"{self._label()}: blue_noise needs a JIT variant (llvm_ad_*, cuda_ad_*): "
+                f"in {mi.variant()} Mitsuba renders block by block and seeds every pixel "
+                "separately, so the sampler never sees the image's pixel layout")
         self.set_sample_count(self.config["sample_count"])
 
     # -- configuration ---------------------------------------------------------
     @property
     def scramble(self) -> str:
         return self.config["scramble"]
+
+    @property
+    def blue_noise(self) -> bool:
+        """Whether pixels share one sequence along a Morton curve (the ``blue_noise``
+        option of families that have it, sobol; ``sequences.zorder``)."""
+        return bool(self.config["params"].get("blue_noise", False))
+
+    def needs_film(self) -> bool:
+        """Whether this sampler cannot render without a bound film (``bind_film``):
+        true with ``blue_noise``, which needs the image's width and height."""
+        return self.blue_noise
 
     def _label(self) -> str:
         return f"{self.family.name} sampler"
@@ -266,15 +311,62 @@ class LowdiscSampler:
                             f"got {type(film).__name__}")
         self._film = film
 
-    def _film_pixels(self) -> int | None:
+    def _film_size(self, border: bool = True) -> tuple[int, int] | None:
+        """(width, height) of the pixels a pass of the bound film covers: its crop, plus
+        the filter's border on each side where the film samples it (``border``), as
+        Mitsuba lays out its wavefront; None when no film is bound."""
         film = self._film
         if film is None:
             return None
         w, h = (int(v) for v in film.crop_size())
-        if film.sample_border():
-            border = int(film.rfilter().border_size())
-            w, h = w + 2 * border, h + 2 * border
-        return w * h
+        if border and film.sample_border():
+            b = int(film.rfilter().border_size())
+            w, h = w + 2 * b, h + 2 * b
+        return w, h
+
+    def _film_pixels(self) -> int | None:
+        size = self._film_size()
+        return None if size is None else size[0] * size[1]
+
+    def _lay_out_zorder(self, pixel, seed, pixels: int, size: int | None = None,
+                        spp: int = 0) -> None:
+        """blue_noise: the Morton code of every lane's pixel within its tile
+        (``_zorder``), the tile's key (``_pixel_key``) and the tile's levels, from the
+        bound film; where that is impossible (no film, a wavefront that is not a pass over
+        it) the reason, which the first sample drawn raises (seed itself is also called
+        outside renders, e.g. by mi.render with one lane after an image is done).
+        ``size`` (lanes) and ``spp`` (per pixel) are checked to be one pass over the film
+        where given (Mitsuba's layout); ``seed_lanes`` gives the pixels explicitly."""
+        self._zorder = None
+        film_size = self._film_size()
+        if film_size is None:
+            self._zorder_error = BLUE_NOISE_UNBOUND.format(name=self.family.name)
+            return
+        # Mitsuba's passes cover crop + border; lowdisc.render's progressive loop
+        # (seed_lanes) numbers the crop's pixels alone
+        for w, h in (film_size, self._film_size(border=False)):
+            if pixels == w * h and (size is None or size == pixels * spp):
+                break
+        else:
+            w, h = film_size
+            self._zorder_error = BLUE_NOISE_NOT_A_PASS.format(
+                name=self.family.name, size=size if size is not None else f"{pixels} pixels'",
+                width=w, height=h, spp=spp or "?")
+            return
+        levels = zorder.tile_levels(w, h, hashing.index_bits(self.sequence_length()))
+        if w & (w - 1) == 0:
+            x, y = pixel & (w - 1), pixel >> int(math.log2(w))
+        else:
+            y = pixel // w
+            x = pixel - y * w
+        mask = (1 << levels) - 1
+        self._zorder = zorder.encode(x & mask, y & mask)
+        self._zlevels = levels
+        tiles_x = -(-w >> levels)
+        tile = (y >> levels) * tiles_x + (x >> levels)
+        self._pixel_key = blue_noise_key(seed, dr.opaque(mi.UInt32, self.config["base_seed"]),
+                                         tile)
+        self._zorder_error = None
 
     def _samples_per_pass(self, size: int, spp: int) -> int:
         """Samples of each pixel in this wavefront: ``spp`` (one pass) unless the bound
@@ -318,6 +410,8 @@ class LowdiscSampler:
         self._index = mi.UInt32(index)
         self._dim = dr.opaque(mi.UInt32, 0)
         self._static_dim = 0
+        if self.blue_noise:
+            self._lay_out_zorder(self._pixel, mi.UInt32(seed), self._pixels)
 
     # -- Mitsuba's interface ---------------------------------------------------
     def seed(self, seed, wavefront_size=0xFFFFFFFF):
@@ -347,6 +441,8 @@ class LowdiscSampler:
             self._index = lane - pixel * spp + offset
             self._dim = dr.opaque(mi.UInt32, 0)
             self._static_dim = 0
+            if self.blue_noise:
+                self._lay_out_zorder(pixel, s, self._pixels, size, spp)
         else:
             _warn_scalar_cost(self.family.name)
             # A pixel re-seeded after only some of its samples means Mitsuba is
@@ -433,6 +529,12 @@ class LowdiscSampler:
     def _pair(self):
         if self._pixel_key is None:
             raise RuntimeError(f"{self._label()}: seed() must be called before sampling")
+        zorder_args = {}
+        if self.blue_noise:
+            if self._zorder is None:
+                raise RuntimeError(self._zorder_error or
+                                   BLUE_NOISE_UNBOUND.format(name=self.family.name))
+            zorder_args = {"zorder_levels": self._zlevels}
         pair = self._dim
         self._dim = pair + 1
         if self._jit:
@@ -447,8 +549,9 @@ class LowdiscSampler:
                 self._static_dim = None
         return self.family.impl.pixel_words(
             self._index, pair if self._jit else int(pair), self.point_count(), self.scramble,
-            self._pixel_key, capacity=self.sequence_length(), pixel=self._pixel,
-            pixels=self._pixels, base=self._base(), **self.config["params"])
+            self._pixel_key, capacity=self.sequence_length(),
+            pixel=self._pixel if self._zorder is None else self._zorder,
+            pixels=self._pixels, base=self._base(), **self.config["params"], **zorder_args)
 
     def next_1d(self, active=True):
         w0, _ = self._pair()
@@ -462,6 +565,8 @@ class LowdiscSampler:
 
     def schedule_state(self):
         dr.schedule(self._pixel_key, self._index, self._dim, self._pixel)
+        if self._zorder is not None:
+            dr.schedule(self._zorder)
 
     def fork(self):
         other = type(self)(config=self.config)
@@ -482,6 +587,9 @@ class LowdiscSampler:
             other._static_dim = self._static_dim
             other._pixels = self._pixels
             other._per_pass = self._per_pass
+            other._zorder = None if self._zorder is None else type(self._zorder)(self._zorder)
+            other._zlevels = self._zlevels
+            other._zorder_error = self._zorder_error
         return other
 
     def to_string(self):

@@ -76,7 +76,24 @@ def load_scene(name: str, sampler: str | None = None, spp: int | None = None,
         for key, value in props.items():
             nodes[0].props[key] = value
     mi.parser.transform_all(config, state)
-    return mi.parser.instantiate(config, state)
+    scene = mi.parser.instantiate(config, state)
+    bind_films_needed(scene)
+    return scene
+
+
+def bind_films_needed(scene) -> int:
+    """Bind each lowdisc sampler of ``scene`` that cannot render without its film (the
+    sobol sampler's ``blue_noise`` option: ``needs_film()``) to its sensor's film, as
+    ``lowdisc.bind_film`` does; returns how many. ``load_scene`` calls it, so lowdisc's
+    own scenes render with blue noise as loaded; other samplers are left unbound, as
+    Mitsuba's own loaders leave them."""
+    bound = 0
+    for sensor in scene.sensors():
+        sampler = sensor.sampler()
+        if getattr(sampler, "needs_film", lambda: False)():
+            sampler.bind_film(sensor.film())
+            bound += 1
+    return bound
 
 
 def plane_light_reference(scene, nodes: int = 6):

@@ -1,0 +1,199 @@
+"""Blue-noise error: sobol with ``blue_noise=true`` against the default sobol (issue 12, part 3).
+
+On the path-traced benchmark scenes (``lowdisc.benchmark_scenes``), at each spp: the
+relative RMSE of each sampler against the scene's reference (``--ref-renders``
+independent renders of ``--ref-spp`` each, their own noise subtracted, as in
+``bench_scenes.py``) over ``--seeds`` seeds, and the error image's **low-frequency
+ratio** (``lowdisc.metrics.error_spectrum``): the share of the error's power spectrum
+below ``--cutoff`` x Nyquist over the share white noise has there (1.0 = white, below 1 =
+blue), averaged over the seeds and channels, with the reference's own (white) noise
+subtracted from the spectrum. ``independent`` renders too: the time base, and a check of
+the measure (its ratio must be near 1). Targets: blue-noise relative RMSE within 5% of the
+default's and at least 2x less low-frequency energy at 16 spp on at least four scenes.
+
+    PYTHONPATH=plugins .venv/bin/python experiments/blue_noise.py [--scenes cornell,...]
+        [--spp 16,64] [--size 64] [--seeds 8] [--ref-renders 8] [--ref-spp 1024]
+        [--cutoff 0.25] [--variant llvm_ad_rgb] [--out results/blue_noise]
+
+Writes blue_noise.json (rows, radial spectra), blue_noise.md (the table; also copied to
+results/blue_noise.md) and per scene and spp a PNG of the error images (seed 0, both
+samplers on one colour scale, and the seed-averaged 2D spectra and radial profiles) to
+--out; references are cached there as .npz (``bench_scenes.cached_reference``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import math
+import os
+import platform
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_scenes import cached_reference  # noqa: E402
+
+from lowdisc import benchmark_scenes as bs  # noqa: E402
+from lowdisc.metrics import error_spectrum  # noqa: E402
+
+DEFAULT, BLUE = "sobol", "sobol-bn"
+DEFAULT_SCENES = ("cornell", "rough_dielectric", "rough_conductor", "env_textured",
+                  "thin_lens", "glossy_small_light")
+
+
+def plot(path: Path, scene: str, spp: int, errors: dict, noise_var, cutoff: float) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    labels = list(errors)
+    fig, ax = plt.subplots(3, len(labels), figsize=(3.2 * len(labels), 9.6))
+    lum = {k: v[0].mean(-1) for k, v in errors.items()}
+    scale = max(float(np.percentile(np.abs(v), 99)) for v in lum.values()) or 1.0
+    spectra = {k: np.fft.fftshift(error_spectrum.power_spectrum(v, noise_var))
+               for k, v in errors.items()}
+    top = max(float(s.max()) for s in spectra.values())
+    for c, k in enumerate(labels):
+        ax[0, c].imshow(lum[k], cmap="RdBu_r", vmin=-scale, vmax=scale,
+                        interpolation="nearest")
+        ax[0, c].set_title(f"{k}: error, seed 0", fontsize=9)
+        ax[1, c].imshow(np.log10(np.maximum(spectra[k], top * 1e-4)), cmap="magma",
+                        extent=(-0.5, 0.5, -0.5, 0.5), interpolation="nearest")
+        circle = plt.Circle((0, 0), cutoff * 0.5, fill=False, color="cyan", lw=0.8)
+        ax[1, c].add_patch(circle)
+        ax[1, c].set_title(f"{k}: log10 power (mean of seeds)", fontsize=9)
+        f, prof = error_spectrum.radial_profile(errors[k], bins=16, noise_var=noise_var)
+        ax[2, c].plot(f, prof, "o-")
+        ax[2, c].axhline(1.0, color="grey", lw=0.8)
+        ax[2, c].axvline(cutoff * 0.5, color="cyan", lw=0.8)
+        ax[2, c].set_xlabel("|f| (cycles / pixel)")
+        ax[2, c].set_title("radial power / mean (white = 1)", fontsize=9)
+        for a in ax[0, c], ax[1, c]:
+            a.set_xticks([])
+            a.set_yticks([])
+    fig.suptitle(f"{scene}, {spp} spp")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def table_lines(rows, cutoff: float) -> list[str]:
+    out = [f"| scene | spp | rel RMSE sobol | rel RMSE sobol-bn | RMSE bn / default | "
+           f"low-freq ratio independent | low-freq ratio sobol | low-freq ratio sobol-bn | "
+           f"low-freq bn / default | time bn / default | bias t bn | target met? |",
+           "|---" * 12 + "|"]
+    met = {}
+    for r in rows:
+        if r["sampler"] != BLUE:
+            continue
+        d = next(x for x in rows if x["scene"] == r["scene"] and x["spp"] == r["spp"]
+                 and x["sampler"] == DEFAULT)
+        i = next(x for x in rows if x["scene"] == r["scene"] and x["spp"] == r["spp"]
+                 and x["sampler"] == "independent")
+        q_rmse = r["rel_rmse"] / d["rel_rmse"]
+        # relative standard error of the RMSE ratio (delta method on the per-seed MSEs)
+        rel = [np.std(x["mse_seeds"], ddof=1) / np.sqrt(len(x["mse_seeds"])) /
+               np.mean(x["mse_seeds"]) for x in (r, d)]
+        q_se = 0.5 * q_rmse * math.hypot(*rel)
+        q_low = r["low_freq_ratio"] / d["low_freq_ratio"]
+        ok = abs(q_rmse - 1) <= 0.05 and q_low <= 0.5
+        if r["spp"] == 16:
+            met[r["scene"]] = ok
+        out.append(f"| {r['scene']} | {r['spp']} | {d['rel_rmse']:.4f} | {r['rel_rmse']:.4f} | "
+                   f"{q_rmse:.3f} +- {2 * q_se:.3f} | {i['low_freq_ratio']:.2f} | {d['low_freq_ratio']:.2f} | "
+                   f"{r['low_freq_ratio']:.2f} | {q_low:.2f} | "
+                   f"{r['time_median_s'] / d['time_median_s']:.2f} | {r['bias_t']:+.1f} | "
+                   f"{'yes' if ok else 'no'} |")
+    out += ["", f"Low-frequency ratio: the share of the error's power at |f| < {cutoff:g} x "
+            "Nyquist over white noise's share (1 = white, < 1 = blue; reference noise "
+            "subtracted). Target per scene: RMSE bn / default within 1 +- 0.05 and "
+            "low-freq bn / default <= 0.5 (the RMSE ratio's +- is 2 standard errors from "
+            "the spread of the per-seed MSEs). Scenes meeting it at 16 spp: "
+            f"{sum(met.values())} of {len(met)} "
+            f"({', '.join(k for k, v in met.items() if v) or 'none'}); the issue asks for "
+            "at least four."]
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenes", default=",".join(DEFAULT_SCENES))
+    ap.add_argument("--spp", default="16,64")
+    ap.add_argument("--size", type=int, default=64)
+    ap.add_argument("--seeds", type=int, default=8)
+    ap.add_argument("--ref-renders", type=int, default=8)
+    ap.add_argument("--ref-spp", type=int, default=1024)
+    ap.add_argument("--max-depth", type=int, default=8)
+    ap.add_argument("--cutoff", type=float, default=0.25)
+    ap.add_argument("--variant", default=None)
+    ap.add_argument("--out", default="results/blue_noise")
+    args = ap.parse_args(argv)
+    scenes = args.scenes.split(",")
+    for s in scenes:
+        if s not in bs.SCENES:
+            ap.error(f"--scenes: unknown {s!r}; choose from {', '.join(bs.SCENES)}")
+    spps = [int(s) for s in args.spp.split(",")]
+    if args.seeds < 2 or args.ref_renders < 2:
+        ap.error("--seeds and --ref-renders must be at least 2 (their spread is measured)")
+    if not 0 < args.cutoff < 1:
+        ap.error("--cutoff must be in (0, 1) (a fraction of Nyquist)")
+
+    from lowdisc import variants
+    import mitsuba as mi
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows, spectra = [], {}
+    for scene in sorted(scenes, key=lambda s: bs.SCENES[s].colour != "rgb"):
+        variant = variants.set_variant(variants.in_colour(args.variant, bs.SCENES[scene].colour))
+        ref = cached_reference(out, scene, args.size, args.ref_spp, args.ref_renders,
+                               args.max_depth)
+        print(f"{scene} ({variant}): reference {ref.renders} x {ref.spp} spp", flush=True)
+        for n in spps:
+            group = bs.compare(scene, args.size, n, ["independent", DEFAULT, BLUE],
+                               args.seeds, ref, args.max_depth, keep_images=True)
+            errors = {}
+            for r in group:
+                imgs = r.pop("images")
+                err = np.stack(imgs) - ref.mean
+                # per-seed MSE (reference noise subtracted): the seeds are independent
+                # images, so their spread gives the RMSE's standard error
+                r["mse_seeds"] = (np.mean(err ** 2, axis=(1, 2, 3)) - ref.noise_mse).tolist()
+                r["low_freq_ratio"] = error_spectrum.low_frequency_ratio(
+                    err, args.cutoff, noise_var=ref.var_of_mean)
+                r["low_freq_ratio_raw"] = error_spectrum.low_frequency_ratio(err, args.cutoff)
+                f, prof = error_spectrum.radial_profile(err, 16, noise_var=ref.var_of_mean)
+                spectra[f"{scene}/{n}/{r['sampler']}"] = {"f": f.tolist(),
+                                                          "power": prof.tolist()}
+                r["variant"] = variant
+                r["cutoff"] = args.cutoff
+                errors[r["sampler"]] = err
+                print(f"  {n:>4} {r['sampler']:<12} rel RMSE {r['rel_rmse']:.4f}  low-freq "
+                      f"{r['low_freq_ratio']:.3f} (raw {r['low_freq_ratio_raw']:.3f})  "
+                      f"{r['time_median_s']:.3f} s  bias t {r['bias_t']:+.1f}", flush=True)
+            plot(out / f"{scene}-{n}spp.png", scene, n, errors, ref.var_of_mean, args.cutoff)
+            rows.extend(group)
+            del errors
+            gc.collect()
+            (out / "blue_noise.json").write_text(json.dumps({"rows": rows}, indent=1))
+    machine = f"{platform.node()} ({platform.machine()}, {os.cpu_count()} CPUs), " \
+              f"mitsuba {mi.__version__}"
+    (out / "blue_noise.json").write_text(json.dumps(
+        {"machine": machine, "args": vars(args), "rows": rows, "spectra": spectra}, indent=1))
+    lines = [f"Machine: {machine}. {args.size}x{args.size}, max_depth {args.max_depth}, "
+             f"{args.seeds} seeds; reference: {args.ref_renders} independent renders of "
+             f"{args.ref_spp} spp.", ""] + table_lines(rows, args.cutoff)
+    text = "\n".join(lines) + "\n"
+    (out / "blue_noise.md").write_text(text)
+    results = Path("results")
+    if out.resolve().parent == results.resolve():
+        (results / "blue_noise.md").write_text(text)
+    print(text)
+    print(f"wrote {out / 'blue_noise.md'} and the PNGs in {out}")
+    return 0 if all(math.isfinite(r["rel_rmse"]) for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
