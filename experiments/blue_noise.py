@@ -41,6 +41,8 @@ from lowdisc import benchmark_scenes as bs  # noqa: E402
 from lowdisc.metrics import error_spectrum  # noqa: E402
 
 DEFAULT, BLUE = "sobol", "sobol-bn"
+# --analytic: scenes with exact pixel values (no reference noise), in a mono variant
+ANALYTIC = ("plane_large_triangle", "zoneplate")
 DEFAULT_SCENES = ("cornell", "rough_dielectric", "rough_conductor", "env_textured",
                   "thin_lens", "glossy_small_light")
 
@@ -80,11 +82,58 @@ def plot(path: Path, scene: str, spp: int, errors: dict, noise_var, cutoff: floa
     plt.close(fig)
 
 
+def top_share(err) -> float:
+    """Share of the squared error in the largest 1% of the values (pixels x channels x
+    seeds): near 1 where a few outliers (fireflies) hold the error energy, which no
+    arrangement of samples across pixels can make blue."""
+    sq = np.sort(np.square(np.asarray(err)).ravel())
+    return float(sq[-max(1, sq.size // 100):].sum() / sq.sum())
+
+
+def analytic_rows(name: str, size: int, spp: int, seeds: int, variant: str):
+    """Rows and error stacks of independent, sobol and sobol-bn on analytic scene ``name``
+    (``ANALYTIC``: the plane under the large triangle light, direct light by solid
+    angle, or the zone plate), scored against its exact pixel values."""
+    import mitsuba as mi
+    from lowdisc import patterns, timing
+    from lowdisc.mitsuba_plugins.scenes import load_scene, plane_light_reference
+    rows, errors = [], {}
+    for label in ("independent", DEFAULT, BLUE):
+        kind, props = bs.SAMPLERS[label]
+        if name == "zoneplate":
+            scene = patterns.get(name).load(kind, spp, size, sampler_props=props or None)
+            ref = patterns.get(name).reference(size, size)
+        else:
+            scene = load_scene(name, sampler=kind, spp=spp, sampler_props=props or None,
+                               width=size, height=size)
+            ref = plane_light_reference(scene)
+        times, imgs = [], []
+        for s in range(-1, seeds):         # seed -1: the warm-up (compilation), untimed
+            # (time_kernel renders inside lowdisc.render_guard)
+            img, t = timing.time_kernel(lambda: mi.render(scene, seed=s % 2 ** 32))
+            if s >= 0:
+                times.append(t)
+                imgs.append(np.array(img, dtype=np.float64)[..., :1])
+        del scene
+        err = np.stack(imgs) - ref[..., None]
+        mse = np.mean(err ** 2, axis=(1, 2, 3))
+        per_seed = err.mean(axis=(1, 2, 3))
+        t = float(per_seed.mean() / (per_seed.std(ddof=1) / np.sqrt(seeds)))
+        rows.append({"scene": name, "size": size, "spp": spp, "sampler": label,
+                     "seeds": seeds, "variant": variant,
+                     "rel_rmse": float(np.sqrt(mse.mean() / np.mean(ref ** 2))),
+                     "mse_seeds": mse.tolist(), "bias_t": t, "bias_t_seed_means": t,
+                     "time_median_s": float(np.median(times))})
+        errors[label] = err
+    return rows, errors
+
+
 def table_lines(rows, cutoff: float) -> list[str]:
     out = [f"| scene | spp | rel RMSE sobol | rel RMSE sobol-bn | RMSE bn / default | "
            f"low-freq ratio independent | low-freq ratio sobol | low-freq ratio sobol-bn | "
-           f"low-freq bn / default | time bn / default | bias t bn | target met? |",
-           "|---" * 12 + "|"]
+           f"low-freq bn / default | time bn / default | bias t bn | top-1% energy share "
+           f"default / bn | target met? |",
+           "|---" * 13 + "|"]
     met = {}
     for r in rows:
         if r["sampler"] != BLUE:
@@ -105,13 +154,18 @@ def table_lines(rows, cutoff: float) -> list[str]:
         out.append(f"| {r['scene']} | {r['spp']} | {d['rel_rmse']:.4f} | {r['rel_rmse']:.4f} | "
                    f"{q_rmse:.3f} +- {2 * q_se:.3f} | {i['low_freq_ratio']:.2f} | {d['low_freq_ratio']:.2f} | "
                    f"{r['low_freq_ratio']:.2f} | {q_low:.2f} | "
-                   f"{r['time_median_s'] / d['time_median_s']:.2f} | {r['bias_t']:+.1f} | "
+                   f"{r['time_median_s'] / d['time_median_s']:.2f} | "
+                   f"{r['bias_t_seed_means']:+.1f} | "
+                   f"{d['top1_energy_share']:.2f} / {r['top1_energy_share']:.2f} | "
                    f"{'yes' if ok else 'no'} |")
     out += ["", f"Low-frequency ratio: the share of the error's power at |f| < {cutoff:g} x "
             "Nyquist over white noise's share (1 = white, < 1 = blue; reference noise "
             "subtracted). Target per scene: RMSE bn / default within 1 +- 0.05 and "
             "low-freq bn / default <= 0.5 (the RMSE ratio's +- is 2 standard errors from "
-            "the spread of the per-seed MSEs). Scenes meeting it at 16 spp: "
+            "the spread of the per-seed MSEs; bias t: the seed mean of the image-mean error "
+            "over its standard error from the per-seed image means and the reference's "
+            "noise, valid for correlated pixels; top-1% energy share: the share of the squared "
+            "error held by the largest 1% of the values). Scenes meeting it at 16 spp: "
             f"{sum(met.values())} of {len(met)} "
             f"({', '.join(k for k, v in met.items() if v) or 'none'}); the issue asks for "
             "at least four."]
@@ -130,8 +184,12 @@ def main(argv=None):
     ap.add_argument("--cutoff", type=float, default=0.25)
     ap.add_argument("--variant", default=None)
     ap.add_argument("--out", default="results/blue_noise")
+    ap.add_argument("--analytic", action="store_true",
+                    help="also the scenes with exact pixel values (ANALYTIC: the plane "
+                         "under a large triangle light, the zone plate), in mono")
     args = ap.parse_args(argv)
     scenes = args.scenes.split(",")
+    scenes = [s for s in scenes if s]
     for s in scenes:
         if s not in bs.SCENES:
             ap.error(f"--scenes: unknown {s!r}; choose from {', '.join(bs.SCENES)}")
@@ -161,9 +219,17 @@ def main(argv=None):
                 # per-seed MSE (reference noise subtracted): the seeds are independent
                 # images, so their spread gives the RMSE's standard error
                 r["mse_seeds"] = (np.mean(err ** 2, axis=(1, 2, 3)) - ref.noise_mse).tolist()
+                # bias t from the per-seed image means: valid whatever the correlation
+                # between pixels (the benchmark's bias_t assumes independent pixels, which
+                # blue-noise pixels are not)
+                m = err.mean(axis=(1, 2, 3))
+                se_r2 = float(np.sum(ref.var_of_mean)) / ref.mean.size ** 2
+                r["bias_t_seed_means"] = float(m.mean() / math.sqrt(
+                    m.var(ddof=1) / len(m) + se_r2))
                 r["low_freq_ratio"] = error_spectrum.low_frequency_ratio(
                     err, args.cutoff, noise_var=ref.var_of_mean)
                 r["low_freq_ratio_raw"] = error_spectrum.low_frequency_ratio(err, args.cutoff)
+                r["top1_energy_share"] = top_share(err)
                 f, prof = error_spectrum.radial_profile(err, 16, noise_var=ref.var_of_mean)
                 spectra[f"{scene}/{n}/{r['sampler']}"] = {"f": f.tolist(),
                                                           "power": prof.tolist()}
@@ -178,6 +244,25 @@ def main(argv=None):
             del errors
             gc.collect()
             (out / "blue_noise.json").write_text(json.dumps({"rows": rows}, indent=1))
+    if args.analytic:
+        variant = variants.set_variant(variants.in_colour(args.variant, "mono"))
+        for name in ANALYTIC:
+            for n in spps:
+                group, errors = analytic_rows(name, args.size, n, args.seeds, variant)
+                for r in group:
+                    err = errors[r["sampler"]]
+                    r["low_freq_ratio"] = error_spectrum.low_frequency_ratio(err, args.cutoff)
+                    r["top1_energy_share"] = top_share(err)
+                    r["cutoff"] = args.cutoff
+                    f, prof = error_spectrum.radial_profile(err, 16)
+                    spectra[f"{name}/{n}/{r['sampler']}"] = {"f": f.tolist(),
+                                                             "power": prof.tolist()}
+                    print(f"  {name} {n:>4} {r['sampler']:<12} rel RMSE {r['rel_rmse']:.4f}  "
+                          f"low-freq {r['low_freq_ratio']:.3f}  bias t {r['bias_t']:+.1f}",
+                          flush=True)
+                plot(out / f"{name}-{n}spp.png", name, n, errors, None, args.cutoff)
+                rows.extend(group)
+                gc.collect()
     machine = f"{platform.node()} ({platform.machine()}, {os.cpu_count()} CPUs), " \
               f"mitsuba {mi.__version__}"
     (out / "blue_noise.json").write_text(json.dumps(

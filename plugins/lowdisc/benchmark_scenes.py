@@ -61,7 +61,9 @@ SCENES = {s.name: s for s in (
 # (label, type, extra properties).
 LOWDISC = (("sobol", "sobol", {}), ("sobol-2d", "sobol", {"layout": "2d"}),
            ("sobol-4d", "sobol", {"layout": "4d"}),
-           ("sobol-bn", "sobol", {"blue_noise": True}), ("halton", "halton", {}),
+           ("sobol-bn", "sobol", {"blue_noise": True}),
+           ("sobol-4d-bn", "sobol", {"layout": "4d", "blue_noise": True}),
+           ("halton", "halton", {}),
            ("lattice", "lattice", {}), ("hammersley", "hammersley", {}))
 MITSUBA = (("independent", "independent", {}), ("stratified", "stratified", {}),
            ("multijitter", "multijitter", {}), ("ldsampler", "ldsampler", {}),
