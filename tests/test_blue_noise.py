@@ -463,3 +463,20 @@ def test_render_helpers_bind_the_film_themselves(rgb):
     fresh = mi.load_dict(cornell_dict(16, {"blue_noise": True}, max_depth=3))
     result = render.render_progressive(fresh, start_spp=8, max_spp=32, replicates=4)
     assert np.isfinite(result.image).all() and result.image.max() > 0
+
+
+@pytest.mark.parametrize("film_props", [
+    {"sample_border": True, "rfilter": {"type": "gaussian"}},           # crop + border
+    {"crop_offset_x": 3, "crop_offset_y": 2, "crop_width": 10, "crop_height": 7}])
+def test_bordered_and_cropped_films_are_laid_out_as_mitsuba_does(rgb, film_props):
+    """The wavefront covers the crop, plus the filter's border where the film samples it:
+    the bound sampler finds it a pass over the film (else it would raise) and renders."""
+    import lowdisc
+    d = cornell_dict(16, {"blue_noise": True}, max_depth=3)
+    d["sensor"]["film"].update(film_props)
+    scene = mi.load_dict(d)
+    lowdisc.bind_film(scene)
+    with lowdisc.render_guard():
+        img = np.array(mi.render(scene, seed=1))
+    crop = (film_props.get("crop_height", 16), film_props.get("crop_width", 16))
+    assert img.shape[:2] == crop and np.isfinite(img).all() and img.max() > 0
