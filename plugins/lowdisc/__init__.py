@@ -6,7 +6,8 @@ discrepancy and image-error measures, ``lowdisc.mitsuba_plugins`` the Mitsuba pl
 that scenes can say ``<sampler type="sobol">``. Render inside ``lowdisc.render_guard()`` (or
 free finished scenes with ``gc.collect()``): see ``lowdisc.tracing`` for the Dr.Jit abort
 it prevents. ``lowdisc.bind_film(scene)`` lets the scene's samplers render the multi-pass
-images Mitsuba makes of wavefronts over 2^32 samples (see ``lowdisc.render``).
+images Mitsuba makes of wavefronts over 2^32 samples (see ``lowdisc.render``), and gives
+sobol's ``blue_noise`` option the image size it needs.
 """
 
 __version__ = "0.1.0"
@@ -22,6 +23,8 @@ def register(variant: str | None = None) -> None:
 
 def bind_film(scene) -> int:
     """Bind every lowdisc sampler of ``scene``'s sensors to its sensor's film, so that it
-    renders Mitsuba's multi-pass renders correctly (``lowdisc.render.bind_film``)."""
+    renders Mitsuba's multi-pass renders correctly, and so that sobol's ``blue_noise``
+    option, which needs the image's width and height, can render at all
+    (``lowdisc.render.bind_film``). Returns how many samplers were bound."""
     from .render import bind_film as bind
     return bind(scene)
