@@ -41,8 +41,13 @@ from lowdisc import benchmark_scenes as bs  # noqa: E402
 from lowdisc.metrics import error_spectrum  # noqa: E402
 
 DEFAULT, BLUE = "sobol", "sobol-bn"
-# --analytic: scenes with exact pixel values (no reference noise), in a mono variant
-ANALYTIC = ("plane_large_triangle", "zoneplate")
+# --analytic: the project's direct-light and pattern scenes: exact pixel values (the
+# planes, the zone plate; mono) or, for the direct-light Cornell boxes (rgb), the mean of
+# --ref-renders independent renders of --ref-spp
+# (not plane_tiny_triangle: its error is at float32 rounding level, relative RMSE ~2e-7
+# with every lowdisc sampler, so its spectrum would be the rounding's, not the sampler's)
+ANALYTIC = {"plane_large_triangle": "mono", "zoneplate": "mono", "cornell_box": "rgb",
+            "cornell_triangle": "rgb"}
 DEFAULT_SCENES = ("cornell", "rough_dielectric", "rough_conductor", "env_textured",
                   "thin_lens", "glossy_small_light")
 
@@ -90,38 +95,73 @@ def top_share(err) -> float:
     return float(sq[-max(1, sq.size // 100):].sum() / sq.sum())
 
 
-def analytic_rows(name: str, size: int, spp: int, seeds: int, variant: str):
-    """Rows and error stacks of independent, sobol and sobol-bn on analytic scene ``name``
-    (``ANALYTIC``: the plane under the large triangle light, direct light by solid
-    angle, or the zone plate), scored against its exact pixel values."""
+def analytic_load(name: str, kind: str, spp: int, size: int, props):
+    from lowdisc import patterns
+    from lowdisc.mitsuba_plugins.scenes import load_scene
+    if name == "zoneplate":
+        return patterns.get(name).load(kind, spp, size, sampler_props=props or None)
+    return load_scene(name, sampler=kind, spp=spp, sampler_props=props or None,
+                      width=size, height=size)
+
+
+def analytic_reference(name: str, size: int, out: Path, ref_spp: int, renders: int):
+    """The reference of ``ANALYTIC`` scene ``name``: exact (no noise) for the planes and
+    the zone plate; the cached mean of ``renders`` independent renders otherwise."""
     import mitsuba as mi
-    from lowdisc import patterns, timing
-    from lowdisc.mitsuba_plugins.scenes import load_scene, plane_light_reference
+    import lowdisc
+    from lowdisc import patterns
+    from lowdisc.mitsuba_plugins.scenes import plane_light_reference
+    if name == "zoneplate" or name.startswith("plane_"):
+        if name == "zoneplate":
+            exact = patterns.get(name).reference(size, size)
+        else:
+            scene = analytic_load(name, "independent", 1, size, None)
+            exact = plane_light_reference(scene)
+            del scene
+        exact = np.asarray(exact, dtype=np.float64)[..., None]
+        return bs.Reference(exact, np.zeros_like(exact), 0, 0)
+    path = out / f"ref-{name}-{size}px-{renders}x{ref_spp}spp-{mi.variant()}.npz"
+    if path.is_file():
+        z = np.load(path)
+        return bs.Reference(z["mean"], z["var_of_mean"], int(z["renders"]), int(z["spp"]))
+    scene = analytic_load(name, "independent", ref_spp, size, None)
+    imgs = []
+    for k in range(renders):
+        with lowdisc.render_guard():
+            imgs.append(np.array(mi.render(scene, seed=50_000 + k), dtype=np.float64))
+    del scene
+    ref = bs.reference_from(imgs)
+    ref.spp = ref_spp
+    np.savez(path, mean=ref.mean, var_of_mean=ref.var_of_mean, renders=ref.renders,
+             spp=ref.spp)
+    return ref
+
+
+def analytic_rows(name: str, size: int, spp: int, seeds: int, variant: str, ref):
+    """Rows and error stacks of independent, sobol and sobol-bn on ``ANALYTIC`` scene
+    ``name`` against ``ref`` (its noise, if any, subtracted as for the benchmark)."""
+    import mitsuba as mi
+    from lowdisc import timing
     rows, errors = [], {}
     for label in ("independent", DEFAULT, BLUE):
         kind, props = bs.SAMPLERS[label]
-        if name == "zoneplate":
-            scene = patterns.get(name).load(kind, spp, size, sampler_props=props or None)
-            ref = patterns.get(name).reference(size, size)
-        else:
-            scene = load_scene(name, sampler=kind, spp=spp, sampler_props=props or None,
-                               width=size, height=size)
-            ref = plane_light_reference(scene)
+        scene = analytic_load(name, kind, spp, size, props)
         times, imgs = [], []
         for s in range(-1, seeds):         # seed -1: the warm-up (compilation), untimed
             # (time_kernel renders inside lowdisc.render_guard)
             img, t = timing.time_kernel(lambda: mi.render(scene, seed=s % 2 ** 32))
             if s >= 0:
                 times.append(t)
-                imgs.append(np.array(img, dtype=np.float64)[..., :1])
+                imgs.append(np.array(img, dtype=np.float64)[..., :ref.mean.shape[-1]])
         del scene
-        err = np.stack(imgs) - ref[..., None]
-        mse = np.mean(err ** 2, axis=(1, 2, 3))
+        err = np.stack(imgs) - ref.mean
+        mse = np.mean(err ** 2, axis=(1, 2, 3)) - ref.noise_mse
         per_seed = err.mean(axis=(1, 2, 3))
-        t = float(per_seed.mean() / (per_seed.std(ddof=1) / np.sqrt(seeds)))
+        se_r2 = float(np.sum(ref.var_of_mean)) / ref.mean.size ** 2
+        t = float(per_seed.mean() / np.sqrt(per_seed.var(ddof=1) / seeds + se_r2))
         rows.append({"scene": name, "size": size, "spp": spp, "sampler": label,
                      "seeds": seeds, "variant": variant,
-                     "rel_rmse": float(np.sqrt(mse.mean() / np.mean(ref ** 2))),
+                     "rel_rmse": float(np.sqrt(max(0.0, mse.mean()) / ref.mean_square)),
                      "mse_seeds": mse.tolist(), "bias_t": t, "bias_t_seed_means": t,
                      "time_median_s": float(np.median(times))})
         errors[label] = err
@@ -185,8 +225,9 @@ def main(argv=None):
     ap.add_argument("--variant", default=None)
     ap.add_argument("--out", default="results/blue_noise")
     ap.add_argument("--analytic", action="store_true",
-                    help="also the scenes with exact pixel values (ANALYTIC: the plane "
-                         "under a large triangle light, the zone plate), in mono")
+                    help="also the direct-light and pattern scenes (ANALYTIC: the plane "
+                         "under a large triangle light and the zone plate, exact, in "
+                         "mono; the direct-light Cornell boxes, rgb)")
     args = ap.parse_args(argv)
     scenes = args.scenes.split(",")
     scenes = [s for s in scenes if s]
@@ -245,22 +286,25 @@ def main(argv=None):
             gc.collect()
             (out / "blue_noise.json").write_text(json.dumps({"rows": rows}, indent=1))
     if args.analytic:
-        variant = variants.set_variant(variants.in_colour(args.variant, "mono"))
-        for name in ANALYTIC:
+        for name, colour in sorted(ANALYTIC.items(), key=lambda kv: kv[1]):
+            variant = variants.set_variant(variants.in_colour(args.variant, colour))
+            ref = analytic_reference(name, args.size, out, args.ref_spp, args.ref_renders)
             for n in spps:
-                group, errors = analytic_rows(name, args.size, n, args.seeds, variant)
+                group, errors = analytic_rows(name, args.size, n, args.seeds, variant, ref)
                 for r in group:
                     err = errors[r["sampler"]]
-                    r["low_freq_ratio"] = error_spectrum.low_frequency_ratio(err, args.cutoff)
+                    r["low_freq_ratio"] = error_spectrum.low_frequency_ratio(
+                        err, args.cutoff, noise_var=ref.var_of_mean)
                     r["top1_energy_share"] = top_share(err)
                     r["cutoff"] = args.cutoff
-                    f, prof = error_spectrum.radial_profile(err, 16)
+                    f, prof = error_spectrum.radial_profile(err, 16, noise_var=ref.var_of_mean)
                     spectra[f"{name}/{n}/{r['sampler']}"] = {"f": f.tolist(),
                                                              "power": prof.tolist()}
                     print(f"  {name} {n:>4} {r['sampler']:<12} rel RMSE {r['rel_rmse']:.4f}  "
                           f"low-freq {r['low_freq_ratio']:.3f}  bias t {r['bias_t']:+.1f}",
                           flush=True)
-                plot(out / f"{name}-{n}spp.png", name, n, errors, None, args.cutoff)
+                plot(out / f"{name}-{n}spp.png", name, n, errors, ref.var_of_mean,
+                     args.cutoff)
                 rows.extend(group)
                 gc.collect()
     machine = f"{platform.node()} ({platform.machine()}, {os.cpu_count()} CPUs), " \
