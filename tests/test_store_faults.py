@@ -361,3 +361,25 @@ def test_renders_in_another_variant_keep_their_own_images(tmp_path, variant):
                                  size=8, variant=name, out_dir=tmp_path)[0]["image"]
              for name in (variant, "cuda_ad_mono")]
     assert len(set(files)) == 2 and all((tmp_path / f).is_file() for f in files)
+
+
+def test_probing_one_folder_from_many_writers_at_once_never_fails(tmp_path):
+    # two studies started into one folder probe it together; with one shared probe name
+    # one removed the other's probe and that study stopped "not writable" (seen in CI)
+    import threading
+    from lowdisc import atomic
+    errors = []
+
+    def probe():
+        try:
+            for _ in range(200):
+                atomic.probe_writable(tmp_path / "rows")
+        except OSError as err:
+            errors.append(err)
+    threads = [threading.Thread(target=probe) for _ in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+    assert list((tmp_path / "rows").iterdir()) == []          # every probe removed

@@ -62,3 +62,15 @@ def write_bytes(path, data: bytes) -> Path:
 
 def write_text(path, text: str) -> Path:
     return write_bytes(path, text.encode())
+
+
+def probe_writable(folder) -> None:
+    """Create ``folder`` (and its parents) and write and remove a probe file in it; the
+    OSError of whatever fails. The probe's name is unique to this call, so that two
+    processes probing one folder at once (two studies started into it together) do not
+    remove each other's probe."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    probe = folder / f".write-test-{os.getpid()}-{secrets.token_hex(4)}"
+    write_text(probe, "ok")
+    probe.unlink()

@@ -182,12 +182,9 @@ def _plot_sequences(path: Path, n: int, seed: int) -> Path:
 
 def _check_writable_dir(out: Path) -> None:
     """Create ``out`` and write a probe file in it, or a one-line error."""
-    from .study.store import atomic_write_text
+    from .atomic import probe_writable
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-test"
-        atomic_write_text(probe, "ok")
-        probe.unlink()
+        probe_writable(out)
     except OSError as err:
         raise UsageError(f"output directory {out} is not writable: "
                          f"{err.strerror or err}") from None

@@ -87,10 +87,7 @@ class ResultStore:
     def check_writable(self) -> None:
         """Raise OSError with a one-line reason unless the directory can be written."""
         try:
-            self.rows_dir.mkdir(parents=True, exist_ok=True)
-            probe = self.rows_dir / ".write-test"
-            atomic_write_text(probe, "ok")
-            probe.unlink()
+            atomic.probe_writable(self.rows_dir)
         except OSError as err:
             raise OSError(f"output directory {self.root} is not writable: "
                           f"{err.strerror or err}") from None
