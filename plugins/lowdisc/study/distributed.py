@@ -186,6 +186,7 @@ def costliest_first(groups: list[Group]) -> list[Group]:
     take ~15 s and the smallest jobs 0.2 s)."""
     return sorted(groups, key=lambda g: -g.cost)
 
+
 class DaskExecutor:
     """An executor for ``runner.run_jobs``: each timing group as one task on ``client``."""
 
