@@ -89,6 +89,7 @@ BLUE_NOISE_NOT_A_PASS = (
     "cannot be given pixel coordinates; bind the sampler to the film it renders "
     "(lowdisc.bind_film(scene)).")
 
+
 def blue_noise_key(seed, base_seed, tile):
     """The key of tile ``tile`` (row-major tile number, 0 when the image is one tile) under
     the render seed ``seed`` and the sampler's ``seed`` property ``base_seed``: the same

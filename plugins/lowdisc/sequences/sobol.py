@@ -357,6 +357,20 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
             hashing.scramble_base2(w1, scramble, pk ^ 0x3))
 
 
+def _slot_words(g, slot, static: bool, b: int, base=None):
+    """The two Sobol dimensions of a 4D block's ``slot`` at index g (b: index bits):
+    dimensions 0, 1 in slot 0 (from the look-up table ``base`` if given), 2, 3 in slot 1;
+    a Python int slot traces only its own, a JIT one selects per lane."""
+    if static:
+        if slot == 0:
+            return base(g) if base is not None else (words(g, 0, b), words(g, 1, b))
+        return words(g, 2, b), words(g, 3, b)
+    w0, w1 = base(g) if base is not None else (words(g, 0, b), words(g, 1, b))
+    w2, w3 = words(g, 2, b), words(g, 3, b)
+    odd = slot == 1
+    return arrays.select(odd, w2, w0), arrays.select(odd, w3, w1)
+
+
 def _pixel_words_4d(j, pair, bits: int, scramble: str, key, pixel, base):
     """``pixel_words`` with ``layout="4d"``: pair -> (block pair >> 1, slot pair & 1).
     ``pair`` is a Python int (the slot's code alone is traced) or a JIT word inside
@@ -366,15 +380,7 @@ def _pixel_words_4d(j, pair, bits: int, scramble: str, key, pixel, base):
     full = bits if scramble != "none" else BITS
 
     def dims(g, b):
-        # the slot's two Sobol dimensions at index g (b: index bits)
-        if static:
-            if slot == 0:
-                return base(g) if base is not None else (words(g, 0, b), words(g, 1, b))
-            return words(g, 2, b), words(g, 3, b)
-        w0, w1 = base(g) if base is not None else (words(g, 0, b), words(g, 1, b))
-        w2, w3 = words(g, 2, b), words(g, 3, b)
-        odd = slot == 1
-        return arrays.select(odd, w2, w0), arrays.select(odd, w3, w1)
+        return _slot_words(g, slot, static, b, base)
 
     if scramble == "none":
         bk = hashing.hash_words(hashing.word(block, like=j), 0xD1CE)
@@ -413,15 +419,7 @@ def _pixel_words_zorder(j, pair, bits: int, scramble: str, key, code, levels: in
     else:
         gk = hashing.hash_combine(key, group)
         i = zorder.sample_index(j, code, levels, bits, gk ^ 0x1)
-    if not four:
-        w0, w1 = words(i, 0, total), words(i, 1, total)
-    elif static:
-        w0, w1 = (words(i, 0, total), words(i, 1, total)) if slot == 0 else \
-            (words(i, 2, total), words(i, 3, total))
-    else:
-        odd = slot == 1
-        w0 = arrays.select(odd, words(i, 2, total), words(i, 0, total))
-        w1 = arrays.select(odd, words(i, 3, total), words(i, 1, total))
+    w0, w1 = _slot_words(i, slot, static or not four, total)
     if scramble == "none":
         return w0, w1
     c = (2 * slot if static else hashing.word(2, like=j) * slot) if four else 0
