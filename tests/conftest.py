@@ -45,6 +45,19 @@ def variant():
         pytest.skip(str(err))
 
 
+def assert_groups_independent(points, group: int) -> None:
+    """Coordinates of different groups (columns a // group != b // group of ``points``,
+    rows of points in [0, 1)) are independent at the halves: P(x_a < 1/2, x_b < 1/2) is
+    1/4 within 6 standard errors (a group copied from another would give 1/2)."""
+    import numpy as np
+    low = np.asarray(points) < 0.5
+    bound = 6 * np.sqrt(0.25 * 0.75 / len(low))
+    for a in range(low.shape[1]):
+        for b in range(a + 1, low.shape[1]):
+            if a // group != b // group:
+                assert abs(np.mean(low[:, a] & low[:, b]) - 0.25) < bound, (a, b)
+
+
 def jit_types():
     """Dr.Jit's array types of the tests' backend (``drjit.llvm`` or ``drjit.cuda``)."""
     return importlib.import_module(f"drjit.{JIT_BACKEND}")

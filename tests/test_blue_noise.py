@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import exception_messages, jit_variant, use_variant
+from conftest import assert_groups_independent, exception_messages, jit_variant, use_variant
 
 from lowdisc.metrics import error_spectrum, nets
 from lowdisc.sequences import hashing, sobol, zorder
@@ -133,12 +133,7 @@ def test_pairs_are_decorrelated_and_pixels_differ():
     m, keys = 2, 60
     pts = np.stack([np.concatenate([zpoints(2, m, k, key=key) for k in range(3)], -1)
                     for key in range(keys)]).reshape(-1, 6)
-    low = pts < 0.5
-    bound = 6 * np.sqrt(0.25 * 0.75 / len(low))
-    for a in range(6):
-        for b in range(a + 1, 6):
-            if a // 2 != b // 2:
-                assert abs(np.mean(low[:, a] & low[:, b]) - 0.25) < bound, (a, b)
+    assert_groups_independent(pts, 2)
     one = zpoints(3, 4, 0)
     assert len({tuple(p.ravel()) for p in one}) == len(one)
 

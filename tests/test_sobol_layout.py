@@ -12,7 +12,7 @@ import itertools
 
 import numpy as np
 import pytest
-from conftest import use_variant
+from conftest import assert_groups_independent, use_variant
 
 import test_sampler_contract as tc
 import test_samplers as ts
@@ -129,12 +129,7 @@ def test_blocks_are_decorrelated():
     m, keys = 4, 400
     pts = np.stack([np.concatenate([block_points(m, b, key=k) for b in range(3)], 1)
                     for k in range(keys)]).reshape(-1, 12)
-    low = pts < 0.5
-    bound = 6 * np.sqrt(0.25 * 0.75 / len(low))
-    for a in range(12):
-        for b in range(a + 1, 12):
-            if a // 4 != b // 4:
-                assert abs(np.mean(low[:, a] & low[:, b]) - 0.25) < bound, (a, b)
+    assert_groups_independent(pts, 4)
 
 
 def test_default_layout_is_2d_bit_for_bit():
