@@ -74,6 +74,14 @@ def load_scene(name: str, sampler: str | None = None, spp: int | None = None,
             raise ValueError(f"scene {name!r} has {len(nodes)} {kind.name.lower()} nodes; "
                              "expected one")
         for key, value in props.items():
+            if not isinstance(key, str) or value is None:
+                # the parser's node would refuse None with a TypeError that names no
+                # property ("__setitem__(): incompatible function arguments"), and
+                # mi.load_dict ends the process (SIGSEGV) on a None value, for Mitsuba's
+                # own plugins too: say which property instead
+                raise ValueError(f"{kind.name.lower()} property {key!r} of scene {name!r} "
+                                 f"is {value!r}: a property needs a name (str) and a value "
+                                 "(bool, int, float, str, ...), not None")
             nodes[0].props[key] = value
     mi.parser.transform_all(config, state)
     scene = mi.parser.instantiate(config, state)
