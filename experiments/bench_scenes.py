@@ -67,19 +67,44 @@ def report_lines(rows, where: str) -> list[str]:
     return lines + ["### Targets (default sampler: sobol)", ""] + markdown(*bs.verdict(rows))
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenes", default=",".join(bs.SCENES))
-    ap.add_argument("--spp", default="16,64,256")
+def add_scene_options(ap, scenes, spp: str, seeds: int) -> None:
+    """The options every benchmark over ``lowdisc.benchmark_scenes`` takes (this script,
+    blue_noise.py): scenes, counts, image size, seeds, the reference's renders and spp,
+    path depth and variant; ``checked_scene_options`` reads them back."""
+    ap.add_argument("--scenes", default=",".join(scenes))
+    ap.add_argument("--spp", default=spp)
     ap.add_argument("--size", type=int, default=64)
-    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--seeds", type=int, default=seeds)
     ap.add_argument("--ref-renders", type=int, default=8)
     ap.add_argument("--ref-spp", type=int, default=1024)
     ap.add_argument("--max-depth", type=int, default=8)
-    # sobol-2d is left out by default: it is sobol's default layout, the same images
-    ap.add_argument("--samplers", default=",".join(s for s in bs.SAMPLERS if s != "sobol-2d"))
     ap.add_argument("--variant", default=None, help="backend, e.g. llvm_ad_rgb (the colour "
                     "is each scene's)")
+
+
+def checked_scene_options(ap, args):
+    """(scenes, spps) from ``add_scene_options``' options; a bad value ends the script
+    through ``ap.error`` with a line naming the option."""
+    scenes = [s for s in args.scenes.split(",") if s]
+    for s in scenes:
+        if s not in bs.SCENES:
+            ap.error(f"--scenes: unknown {s!r}; choose from {', '.join(bs.SCENES)}")
+    try:
+        spps = [int(s) for s in args.spp.split(",")]
+    except ValueError:
+        ap.error(f"--spp: {args.spp!r} is not a comma-separated list of integers")
+    if not scenes or any(n < 1 for n in spps):
+        ap.error("--scenes and --spp need at least one value; counts are at least 1")
+    if args.seeds < 2 or args.ref_renders < 2:
+        ap.error("--seeds and --ref-renders must be at least 2 (their spread is measured)")
+    return scenes, spps
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_scene_options(ap, scenes=bs.SCENES, spp="16,64,256", seeds=4)
+    # sobol-2d is left out by default: it is sobol's default layout, the same images
+    ap.add_argument("--samplers", default=",".join(s for s in bs.SAMPLERS if s != "sobol-2d"))
     ap.add_argument("--out", default="results/bench_scenes")
     ap.add_argument("--from-json", nargs="+", default=None, metavar="JSON",
                     help="write the tables from the rows of these bench_scenes.json files "
@@ -93,17 +118,11 @@ def main(argv=None):
         (out / "bench_scenes.md").write_text("\n".join(lines) + "\n")
         print("\n".join(lines))
         return
-    scenes = args.scenes.split(",")
-    for s in scenes:
-        if s not in bs.SCENES:
-            ap.error(f"--scenes: unknown {s!r}; choose from {', '.join(bs.SCENES)}")
+    scenes, spps = checked_scene_options(ap, args)
     samplers = ["independent"] + [s for s in args.samplers.split(",") if s != "independent"]
     for s in samplers:
         if s not in bs.SAMPLERS:
             ap.error(f"--samplers: unknown {s!r}; choose from {', '.join(bs.SAMPLERS)}")
-    spps = [int(s) for s in args.spp.split(",")]
-    if args.seeds < 2 or args.ref_renders < 2:
-        ap.error("--seeds and --ref-renders must be at least 2 (their spread is measured)")
 
     from lowdisc import variants
     import mitsuba as mi

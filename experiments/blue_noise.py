@@ -35,7 +35,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_scenes import cached_reference  # noqa: E402
+from bench_scenes import (add_scene_options, cached_reference,  # noqa: E402
+                          checked_scene_options)
 
 from lowdisc import benchmark_scenes as bs  # noqa: E402
 from lowdisc.metrics import error_spectrum  # noqa: E402
@@ -214,29 +215,15 @@ def table_lines(rows, cutoff: float) -> list[str]:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenes", default=",".join(DEFAULT_SCENES))
-    ap.add_argument("--spp", default="16,64")
-    ap.add_argument("--size", type=int, default=64)
-    ap.add_argument("--seeds", type=int, default=8)
-    ap.add_argument("--ref-renders", type=int, default=8)
-    ap.add_argument("--ref-spp", type=int, default=1024)
-    ap.add_argument("--max-depth", type=int, default=8)
+    add_scene_options(ap, scenes=DEFAULT_SCENES, spp="16,64", seeds=8)
     ap.add_argument("--cutoff", type=float, default=0.25)
-    ap.add_argument("--variant", default=None)
     ap.add_argument("--out", default="results/blue_noise")
     ap.add_argument("--analytic", action="store_true",
                     help="also the direct-light and pattern scenes (ANALYTIC: the plane "
                          "under a large triangle light and the zone plate, exact, in "
                          "mono; the direct-light Cornell boxes, rgb)")
     args = ap.parse_args(argv)
-    scenes = args.scenes.split(",")
-    scenes = [s for s in scenes if s]
-    for s in scenes:
-        if s not in bs.SCENES:
-            ap.error(f"--scenes: unknown {s!r}; choose from {', '.join(bs.SCENES)}")
-    spps = [int(s) for s in args.spp.split(",")]
-    if args.seeds < 2 or args.ref_renders < 2:
-        ap.error("--seeds and --ref-renders must be at least 2 (their spread is measured)")
+    scenes, spps = checked_scene_options(ap, args)
     if not 0 < args.cutoff < 1:
         ap.error("--cutoff must be in (0, 1) (a fraction of Nyquist)")
 
