@@ -100,6 +100,19 @@ def checked_scene_options(ap, args):
     return scenes, spps
 
 
+def scenes_with_references(args, scenes, out: Path):
+    """(scene, variant, reference) for each of ``scenes``, grouped by colour mode so that
+    the variant (``--variant`` in the scene's colour) changes once per mode; references
+    cached in ``out``."""
+    from lowdisc import variants
+    for scene in sorted(scenes, key=lambda s: bs.SCENES[s].colour != "rgb"):
+        variant = variants.set_variant(variants.in_colour(args.variant, bs.SCENES[scene].colour))
+        ref = cached_reference(out, scene, args.size, args.ref_spp, args.ref_renders,
+                               args.max_depth)
+        print(f"{scene} ({variant}): reference {ref.renders} x {ref.spp} spp", flush=True)
+        yield scene, variant, ref
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_scene_options(ap, scenes=bs.SCENES, spp="16,64,256", seeds=4)
@@ -124,17 +137,11 @@ def main(argv=None):
         if s not in bs.SAMPLERS:
             ap.error(f"--samplers: unknown {s!r}; choose from {', '.join(bs.SAMPLERS)}")
 
-    from lowdisc import variants
     import mitsuba as mi
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    # scenes grouped by colour mode, so that the variant changes once per mode
-    for scene in sorted(scenes, key=lambda s: bs.SCENES[s].colour != "rgb"):
-        variant = variants.set_variant(variants.in_colour(args.variant, bs.SCENES[scene].colour))
-        ref = cached_reference(out, scene, args.size, args.ref_spp, args.ref_renders,
-                               args.max_depth)
-        print(f"{scene} ({variant}): reference {ref.renders} x {ref.spp} spp", flush=True)
+    for scene, variant, ref in scenes_with_references(args, scenes, out):
         for n in spps:
             group = bs.compare(scene, args.size, n, samplers, args.seeds, ref, args.max_depth)
             for r in group:

@@ -35,8 +35,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_scenes import (add_scene_options, cached_reference,  # noqa: E402
-                          checked_scene_options)
+from bench_scenes import (add_scene_options, checked_scene_options,  # noqa: E402
+                          scenes_with_references)
 
 from lowdisc import benchmark_scenes as bs  # noqa: E402
 from lowdisc.metrics import error_spectrum  # noqa: E402
@@ -232,11 +232,7 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows, spectra = [], {}
-    for scene in sorted(scenes, key=lambda s: bs.SCENES[s].colour != "rgb"):
-        variant = variants.set_variant(variants.in_colour(args.variant, bs.SCENES[scene].colour))
-        ref = cached_reference(out, scene, args.size, args.ref_spp, args.ref_renders,
-                               args.max_depth)
-        print(f"{scene} ({variant}): reference {ref.renders} x {ref.spp} spp", flush=True)
+    for scene, variant, ref in scenes_with_references(args, scenes, out):
         for n in spps:
             group = bs.compare(scene, args.size, n, ["independent", DEFAULT, BLUE],
                                args.seeds, ref, args.max_depth, keep_images=True)
