@@ -383,3 +383,19 @@ def test_probing_one_folder_from_many_writers_at_once_never_fails(tmp_path):
         t.join()
     assert errors == []
     assert list((tmp_path / "rows").iterdir()) == []          # every probe removed
+
+
+def test_a_probe_left_by_a_killed_process_is_a_stale_temporary(tmp_path, monkeypatch):
+    # killed between creating and removing its probe: the name must be one that the
+    # study's clean-up recognises (atomic.TEMP_NAME), or it stays for ever
+    from lowdisc import atomic
+    left = []
+    real_unlink = Path.unlink
+
+    def keep(self, *args, **kwargs):
+        left.append(self)
+    monkeypatch.setattr(Path, "unlink", keep)
+    atomic.probe_writable(tmp_path)
+    monkeypatch.setattr(Path, "unlink", real_unlink)
+    assert len(left) == 1 and left[0].parent == tmp_path and left[0].is_file()
+    assert atomic.TEMP_NAME.match(left[0].name), left[0].name

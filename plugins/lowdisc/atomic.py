@@ -66,11 +66,14 @@ def write_text(path, text: str) -> Path:
 
 def probe_writable(folder) -> None:
     """Create ``folder`` (and its parents) and write and remove a probe file in it; the
-    OSError of whatever fails. The probe's name is unique to this call, so that two
-    processes probing one folder at once (two studies started into it together) do not
-    remove each other's probe."""
+    OSError of whatever fails. The probe is a temporary file of its own (``TEMP_NAME``,
+    ``.write-test.<8 hex>.part``, created exclusively): two processes probing one folder
+    at once (two studies started into it together) never remove each other's probe, and
+    one left by a process killed in between is a stale temporary that the study removes."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    probe = folder / f".write-test-{os.getpid()}-{secrets.token_hex(4)}"
-    write_text(probe, "ok")
-    probe.unlink()
+    probe = _create_temp(folder / "write-test")
+    try:
+        probe.write_text("ok")
+    finally:
+        probe.unlink()
