@@ -210,6 +210,11 @@ def test_low_frequency_ratio_is_one_for_white_and_tells_blue_from_red():
                - error_spectrum.low_frequency_ratio(blue)) < 0.1
     with pytest.raises(ValueError, match="cutoff"):
         error_spectrum.low_frequency_ratio(white, cutoff=1.5)
+    # an image with no frequency below the cutoff (8x8 at 0.25: the lowest is 1/8 cycles
+    # per pixel, the cutoff 1/8) is refused, not a 0/0 NaN; 9x9 has one
+    with pytest.raises(ValueError, match=r"0.25 x Nyquist .* 8x8 .* at least 9 pixels"):
+        error_spectrum.low_frequency_ratio(white[:, :8, :8])
+    assert np.isfinite(error_spectrum.low_frequency_ratio(white[:, :9, :9]))
 
 
 # -- through the plugin (llvm) ----------------------------------------------------------------

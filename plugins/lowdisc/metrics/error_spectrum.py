@@ -61,13 +61,23 @@ def power_spectrum(errors, noise_var=None) -> np.ndarray:
 
 def low_frequency_ratio(errors, cutoff: float = 0.25, noise_var=None) -> float:
     """Share of the error's power below ``cutoff`` x Nyquist, over white noise's share
-    (module doc): 1.0 white, < 1 blue."""
+    (module doc): 1.0 white, < 1 blue. NaN where no error power is left once the white
+    noise ``noise_var`` is subtracted (the measure is undefined there: the error is the
+    reference's noise). An image too small to have a frequency bin below the cutoff is
+    refused (ValueError naming the cutoff and the size)."""
     if not 0 < cutoff < 1:
         raise ValueError(f"cutoff must be a fraction of Nyquist in (0, 1), got {cutoff!r}")
     p = power_spectrum(errors, noise_var)
     r = radial_frequency(*p.shape)
     ac = r > 0
     low = ac & (r < cutoff * 0.5)
+    if not low.any():
+        # the lowest non-DC frequency is 1 / max(H, W) cycles per pixel
+        need = int(np.floor(1 / (cutoff * 0.5))) + 1
+        raise ValueError(f"cutoff {cutoff:g} x Nyquist holds no frequency of a "
+                         f"{p.shape[0]}x{p.shape[1]} image (its lowest is 1/{max(p.shape)} "
+                         f"cycles per pixel); use images of at least {need} pixels a side "
+                         f"or a larger cutoff")
     total = float(p[ac].sum())
     if not total > 0:
         return float("nan")
