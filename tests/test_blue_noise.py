@@ -316,6 +316,58 @@ def test_a_wavefront_that_is_not_a_pass_over_the_film_is_refused(rgb):
         s.next_1d()
 
 
+def quads_that_are_nets(sampler, width, height, m):
+    """How many of the image's full 2x2 quads are (0, m + 2, 2)-nets in pair 0 (from the
+    samples as floats: see the test above for why the words are safer; at m <= 4 the
+    floats' rounding does not reach a stratum boundary here)."""
+    pts = wavefront(sampler, width, height, 1, seed=2)
+    return sum(nets.is_net(pts[2 * qy:2 * qy + 2, 2 * qx:2 * qx + 2, :, 0].reshape(-1, 2),
+                           m + 2)
+               for qy, qx in itertools.product(range(height // 2), range(width // 2)))
+
+
+def test_a_count_short_of_max_sample_count_is_said_not_silent(rgb, monkeypatch):
+    """A pixel's 2^m samples fill its block of indices only when sample_count is the
+    block's size: with max_sample_count above it, the quads are no longer nets (the error
+    is nearly white), so the sampler says so when it loads; at the full count they are."""
+    warnings = []
+    real_log = mi.Log
+    monkeypatch.setattr(mi, "Log", lambda level, msg: warnings.append(msg)
+                        if level == mi.LogLevel.Warn else real_log(level, msg))
+    full = mi.load_dict({"type": "sobol", "sample_count": 4, "blue_noise": True})
+    full.bind_film(film(8, 8))
+    assert quads_that_are_nets(full, 8, 8, 2) == 16 and warnings == []
+    short = mi.load_dict({"type": "sobol", "sample_count": 4, "max_sample_count": 16,
+                          "blue_noise": True})
+    short.bind_film(film(8, 8))
+    assert quads_that_are_nets(short, 8, 8, 2) < 16
+    assert len(warnings) == 1 and "max_sample_count 16 above sample_count 4" in warnings[0] \
+        and "blue_noise" in warnings[0], warnings
+    # a count that is not a power of two says it too
+    warnings.clear()
+    full.set_sample_count(12)
+    assert len(warnings) == 1 and "not a power of two" in warnings[0] and \
+        "blue_noise" in warnings[0], warnings
+
+
+def test_unrandomised_blue_noise_refuses_an_image_of_several_tiles(rgb):
+    """scramble='none' has no key to tell tiles apart, so an image beyond one Morton tile
+    (here 64x64 with indices of 2^21: tiles of 32x32) would repeat its first tile; it is
+    refused with the sizes, while one tile renders."""
+    s = mi.load_dict({"type": "sobol", "sample_count": 4, "max_sample_count": 2 ** 21,
+                      "blue_noise": True, "scramble": "none"})
+    s.bind_film(film(64, 64))
+    s.set_samples_per_wavefront(4)
+    s.seed(0, 64 * 64 * 4)
+    with pytest.raises(RuntimeError, match=r"scramble='none' needs the image in one Morton "
+                                           r"tile.*64x64 pixels.*4 tiles of 32x32"):
+        s.next_2d()
+    s.bind_film(film(32, 32))
+    s.seed(0, 32 * 32 * 4)
+    p = s.next_2d()
+    assert dr.width(p) == 32 * 32 * 4
+
+
 @pytest.mark.parametrize("value", ["true", 1, 0, 0.5, "yes", ""])
 def test_bad_values_are_refused_naming_the_parameter(rgb, value):
     with pytest.raises(Exception) as err:

@@ -90,6 +90,21 @@ BLUE_NOISE_NOT_A_PASS = (
     "(lowdisc.bind_film(scene)).")
 
 
+BLUE_NOISE_SHORT_OF_CAPACITY = (
+    "{label}: blue_noise with max_sample_count {top} above sample_count {spp}: a pixel's "
+    "{spp} samples take part of its block of {block} sequence indices, so neighbouring "
+    "pixels' samples do not form nets together and the error stays nearly white until "
+    "the image reaches max_sample_count (each pixel is still a net; estimates stay "
+    "unbiased). For blue noise at {spp} spp leave max_sample_count unset.")
+
+BLUE_NOISE_UNRANDOMISED_TILES = (
+    "lowdisc {name} sampler: blue_noise with scramble='none' needs the image in one Morton "
+    "tile, and {width}x{height} pixels at {spp} samples need {tiles} tiles of {side}x{side} "
+    "(2 x Morton levels + {bits} index bits <= 32): unrandomised, every tile would repeat "
+    "the first one's samples. Use a scramble (owen, the default), or fewer pixels or "
+    "samples.")
+
+
 def blue_noise_key(seed, base_seed, tile):
     """The key of tile ``tile`` (row-major tile number, 0 when the image is one tile) under
     the render seed ``seed`` and the sampler's ``seed`` property ``base_seed``: the same
@@ -206,6 +221,11 @@ class LowdiscSampler:
                 f"in {mi.variant()} Mitsuba renders block by block and seeds every pixel "
                 "separately, so the sampler never sees the image's pixel layout")
         self.set_sample_count(self.config["sample_count"])
+        top = self.config["max_sample_count"]
+        if self.blue_noise and top > self.sample_count():
+            mi.Log(mi.LogLevel.Warn, BLUE_NOISE_SHORT_OF_CAPACITY.format(
+                label=self._label(), spp=self.sample_count(), top=top,
+                block=1 << hashing.index_bits(top)))
 
     # -- configuration ---------------------------------------------------------
     @property
@@ -263,7 +283,10 @@ class LowdiscSampler:
                    f"supported, rounding to {count}")
         elif family.net_at_powers_of_two and count & (count - 1):
             mi.Log(mi.LogLevel.Warn, f"{self._label()}: {count} samples per pixel is not a "
-                   "power of two, so a pixel's samples do not form a (0, m, 2)-net")
+                   "power of two, so a pixel's samples do not form a (0, m, 2)-net" +
+                   (" and, with blue_noise, neighbouring pixels' samples no longer form "
+                    "nets together (the error is less blue; estimates stay unbiased)"
+                    if self.blue_noise else ""))
         self._base_call("set_sample_count", count)
 
     def set_max_sample_count(self, count: int) -> None:
@@ -354,7 +377,14 @@ class LowdiscSampler:
                 name=self.family.name, size=size if size is not None else f"{pixels} pixels'",
                 width=w, height=h, spp=spp or "?")
             return
-        levels = zorder.tile_levels(w, h, hashing.index_bits(self.sequence_length()))
+        bits = hashing.index_bits(self.sequence_length())
+        levels = zorder.tile_levels(w, h, bits)
+        if self.scramble == "none" and levels < zorder.levels(w, h):
+            side = 1 << levels
+            self._zorder_error = BLUE_NOISE_UNRANDOMISED_TILES.format(
+                name=self.family.name, width=w, height=h, spp=self.sequence_length(),
+                tiles=-(-w // side) * -(-h // side), side=side, bits=bits)
+            return
         if w & (w - 1) == 0:
             x, y = pixel & (w - 1), pixel >> int(math.log2(w))
         else:
