@@ -274,9 +274,23 @@ def test_groups_are_handed_out_costliest_first():
                                   for i, c in enumerate(costs)])
     groups = [group("a", 1, 1), group("b", 5), group("c", 1, 1), group("d", 0.5, 9)]
     assert [g.key for g in distributed.costliest_first(groups)] == ["d", "b", "a", "c"]
-    # the study's costs put a 256 spp pattern group before a 4 spp one, and any render
-    # group before a point set's
-    assert runner.render_cost(3, 128 * 128 * 256) > runner.render_cost(3, 128 * 128 * 4)
+
+
+@pytest.mark.parametrize("which", ["quick", "full"])
+def test_every_study_job_has_a_cost_and_long_groups_go_first(which, tmp_path):
+    """Every job of the study states its cost (the default, 1.0, would send it last
+    whatever it costs), and in the order the quick and full studies are handed out, the
+    patterns' groups of the highest count come before those of the lowest."""
+    from lowdisc.study import StudyConfig, build_jobs, distributed
+    jobs = build_jobs(getattr(StudyConfig, which)(), tmp_path)
+    assert [j.description for j in jobs if j.cost < runner.RENDER_OVERHEAD] == []
+    order = distributed.costliest_first(runner.timing_groups(jobs))
+    pattern_spp = [(k, int(re.search(r"(\d+)spp", g.key).group(1)))
+                   for k, g in enumerate(order)
+                   if g.jobs[0].part == "patterns" and re.search(r"(\d+)spp", g.key)]
+    top, low = max(n for _, n in pattern_spp), min(n for _, n in pattern_spp)
+    assert max(k for k, n in pattern_spp if n == top) < \
+        min(k for k, n in pattern_spp if n == low), [(order[k].key, n) for k, n in pattern_spp]
 
 
 def test_workers_allocate_memory_as_a_serial_run_does(two_workers):
@@ -286,14 +300,51 @@ def test_workers_allocate_memory_as_a_serial_run_does(two_workers):
     assert len(values) == 2 and set(values.values()) == {None}
 
 
+ALLOCATOR_PROBE = """
+import ctypes, sys
+libc = ctypes.CDLL(None)
+try:
+    libc.mallopt, libc.mallinfo2
+except AttributeError:
+    print("no-glibc"); sys.exit(0)
+class Info(ctypes.Structure):          # glibc's struct mallinfo2: ten size_t counters
+    _fields_ = [(n, ctypes.c_size_t) for n in ("arena", "ordblks", "smblks", "hblks",
+                "hblkhd", "usmblks", "fsmblks", "uordblks", "fordblks", "keepcost")]
+libc.mallinfo2.restype = Info
+libc.malloc.restype = ctypes.c_void_p
+libc.free.argtypes = [ctypes.c_void_p]
+def mmapped(nbytes):                   # blocks glibc serves by mmap while one is held
+    before = libc.mallinfo2().hblks
+    p = libc.malloc(nbytes)
+    held = libc.mallinfo2().hblks - before
+    libc.free(p)
+    return held
+mmapped(1 << 20)                       # (unset variable: glibc raises its threshold here)
+changed = None
+if sys.argv[1] == "undo":
+    from lowdisc.study import distributed
+    changed = distributed._allocator_as_in_process()
+print(changed, mmapped(1 << 20))
+"""
+
+
 def test_a_worker_started_with_a_trim_threshold_sets_the_allocator_back(monkeypatch):
+    """With MALLOC_TRIM_THRESHOLD_ set (as Dask's nanny sets it) glibc serves every 1 MiB
+    block by mmap; after _allocator_as_in_process it serves it from the heap, as in a
+    process without the variable. In subprocesses: mallopt changes the whole process."""
     from lowdisc.study import distributed
     monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
     assert distributed._allocator_as_in_process() is False       # nothing to undo
-    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")
-    import ctypes
-    try:
-        ctypes.CDLL(None).mallopt
-    except (OSError, AttributeError):
-        pytest.skip("no glibc mallopt here")
-    assert distributed._allocator_as_in_process() is True
+    env = dict(os.environ, MALLOC_TRIM_THRESHOLD_="65536",
+               PYTHONPATH=str(Path(__file__).resolve().parents[1] / "plugins"))
+
+    def probe(mode):
+        return subprocess.run([sys.executable, "-c", ALLOCATOR_PROBE, mode], env=env,
+                              capture_output=True, text=True, check=True).stdout.split()
+    left = probe("leave")
+    if left == ["no-glibc"]:
+        pytest.skip("no glibc mallopt/mallinfo2 here")
+    assert left == ["None", "1"], left              # the variable pins mmap for 1 MiB
+    assert probe("undo") == ["True", "0"]           # undone: from the heap again
+
+

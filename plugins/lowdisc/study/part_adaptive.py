@@ -162,7 +162,9 @@ def _count_map(path: Path, counts: np.ndarray, title: str):
 def jobs(config, job_id, out_dir) -> list[Job]:
     out = [Job(job_id(colour="rgb", kind="fig12", samplers=list(config.fig12_samplers)),
                "adaptive", "rgb", "Fig. 12 progressive strata",
-               bind(fig12_job, config.fig12_samplers, out_dir=out_dir))]
+               bind(fig12_job, config.fig12_samplers, out_dir=out_dir),
+               # a figure of a few points per sampler: a render's fixed cost each
+               cost=render_cost(len(config.fig12_samplers), FIG12_ROUNDS * FIG12_ROUND_SIZE))]
     for scene in config.adaptive_scenes:
         for label in config.adaptive_samplers:
             jid = job_id(colour="mono", kind="adaptive", scene=scene, sampler=label,

@@ -232,7 +232,7 @@ def jobs(config, job_id, out_dir) -> list[Job]:
                                                     config.light_size ** 2 * n)))
     out.append(Job(job_id(colour="rgb", kind="sphere_points", counts=[256, 1024]),
                    "lights", "rgb", "spherical-triangle point figures",
-                   bind(figures_job, out_dir=out_dir)))
+                   bind(figures_job, out_dir=out_dir), cost=render_cost(2, 256 + 1024)))
     for label in dict.fromkeys(config.light_samplers + ("sobol-none", "independent")):
         jid = job_id(colour="rgb", kind="generation", sampler=label,
                      lanes=config.generation_lanes, spp=256,
@@ -240,7 +240,9 @@ def jobs(config, job_id, out_dir) -> list[Job]:
         out.append(Job(jid, "lights", "rgb", f"generation + Arvo map {label}",
                        bind(generation_timing_job, spec(label), lanes=config.generation_lanes,
                             spp=256, repeats=max(3, config.repeats)),
-                       timing_group=f"generation {config.generation_lanes} lanes 256spp"))
+                       timing_group=f"generation {config.generation_lanes} lanes 256spp",
+                       # the timed kernels and the untimed first one
+                       cost=render_cost(max(3, config.repeats) + 1, config.generation_lanes)))
     return out
 
 
