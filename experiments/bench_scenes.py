@@ -116,8 +116,8 @@ def scenes_with_references(args, scenes, out: Path):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_scene_options(ap, scenes=bs.SCENES, spp="16,64,256", seeds=4)
-    # sobol-2d is left out by default: it is sobol's default layout, the same images
-    ap.add_argument("--samplers", default=",".join(s for s in bs.SAMPLERS if s != "sobol-2d"))
+    # sobol-4d is left out by default: it is sobol's default layout, the same images
+    ap.add_argument("--samplers", default=",".join(s for s in bs.SAMPLERS if s != "sobol-4d"))
     ap.add_argument("--out", default="results/bench_scenes")
     ap.add_argument("--from-json", nargs="+", default=None, metavar="JSON",
                     help="write the tables from the rows of these bench_scenes.json files "

@@ -1,4 +1,5 @@
-"""Blue-noise error: sobol with ``blue_noise=true`` against the default sobol (issue 12, part 3).
+"""Blue-noise error: sobol with ``blue_noise=true`` against sobol without it (issue 12, part 3),
+in the 2d layout (``--pair 4d``: the 4d layout, the default since STORE_PROTOCOL 3).
 
 On the path-traced benchmark scenes (``lowdisc.benchmark_scenes``), at each spp: the
 relative RMSE of each sampler against the scene's reference (``--ref-renders``
@@ -41,7 +42,10 @@ from bench_scenes import (add_scene_options, checked_scene_options,  # noqa: E40
 from lowdisc import benchmark_scenes as bs  # noqa: E402
 from lowdisc.metrics import error_spectrum  # noqa: E402
 
-DEFAULT, BLUE = "sobol", "sobol-bn"
+# blue noise against the same layout without it: the 2d layout, sobol's default when
+# these were measured (sobol-4d-bn against sobol: --pair 4d)
+PAIRS = {"2d": ("sobol-2d", "sobol-bn"), "4d": ("sobol", "sobol-4d-bn")}
+DEFAULT, BLUE = PAIRS["2d"]
 # --analytic: the project's direct-light and pattern scenes: exact pixel values (the
 # planes, the zone plate; mono) or, for the direct-light Cornell boxes (rgb), the mean of
 # --ref-renders independent renders of --ref-spp
@@ -139,7 +143,7 @@ def analytic_reference(name: str, size: int, out: Path, ref_spp: int, renders: i
 
 
 def analytic_rows(name: str, size: int, spp: int, seeds: int, variant: str, ref):
-    """Rows and error stacks of independent, sobol and sobol-bn on ``ANALYTIC`` scene
+    """Rows and error stacks of independent, DEFAULT and BLUE on ``ANALYTIC`` scene
     ``name`` against ``ref`` (its noise, if any, subtracted as for the benchmark)."""
     import mitsuba as mi
     from lowdisc import timing
@@ -170,8 +174,8 @@ def analytic_rows(name: str, size: int, spp: int, seeds: int, variant: str, ref)
 
 
 def table_lines(rows, cutoff: float) -> list[str]:
-    out = [f"| scene | spp | rel RMSE sobol | rel RMSE sobol-bn | RMSE bn / default | "
-           f"low-freq ratio independent | low-freq ratio sobol | low-freq ratio sobol-bn | "
+    out = [f"| scene | spp | rel RMSE {DEFAULT} | rel RMSE {BLUE} | RMSE bn / default | "
+           f"low-freq ratio independent | low-freq ratio {DEFAULT} | low-freq ratio {BLUE} | "
            f"low-freq bn / default | time bn / default | bias t bn | top-1% energy share "
            f"default / bn | target met? |",
            "|---" * 13 + "|"]
@@ -217,6 +221,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_scene_options(ap, scenes=DEFAULT_SCENES, spp="16,64", seeds=8)
     ap.add_argument("--cutoff", type=float, default=0.25)
+    ap.add_argument("--pair", choices=sorted(PAIRS), default="2d",
+                    help="the layout whose blue noise is measured against it without: 2d "
+                         "(sobol-2d, sobol-bn; the default, as in docs/results.md) or 4d "
+                         "(sobol, sobol-4d-bn)")
     ap.add_argument("--out", default="results/blue_noise")
     ap.add_argument("--analytic", action="store_true",
                     help="also the direct-light and pattern scenes (ANALYTIC: the plane "
@@ -224,6 +232,8 @@ def main(argv=None):
                          "mono; the direct-light Cornell boxes, rgb)")
     args = ap.parse_args(argv)
     scenes, spps = checked_scene_options(ap, args)
+    global DEFAULT, BLUE
+    DEFAULT, BLUE = PAIRS[args.pair]
     if not 0 < args.cutoff < 1:
         ap.error("--cutoff must be in (0, 1) (a fraction of Nyquist)")
 

@@ -36,7 +36,7 @@ def main(argv=None):
           "low-freq rest |\n|---|---|---|---|---|---|")
     for name in [n for n, s in bs.SCENES.items() if s.colour == "rgb"]:
         ref = cached_reference(Path(args.refs), name, 64, 1024, 8, 8)
-        rows = bs.compare(name, 64, args.spp, ["independent", "sobol", "sobol-bn"],
+        rows = bs.compare(name, 64, args.spp, ["independent", "sobol-2d", "sobol-bn"],
                           args.seeds, ref, 8, keep_images=True)
         for r in rows:
             e = np.stack(r.pop("images")) - ref.mean

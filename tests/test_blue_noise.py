@@ -255,7 +255,8 @@ def test_plugin_pixels_are_nets_and_quads_share_a_block(rgb, m, width, height):
     from lowdisc.mitsuba_plugins.samplers import blue_noise_key
     from lowdisc.sequences import arrays
     n = 2 ** m
-    s = mi.load_dict({"type": "sobol", "sample_count": n, "blue_noise": True, "seed": 3})
+    s = mi.load_dict({"type": "sobol", "sample_count": n, "blue_noise": True, "seed": 3,
+                      "layout": "2d"})      # every pair a (0, m, 2)-net (4d: test above)
     s.bind_film(film(width, height))
     pts = wavefront(s, width, height, 3, seed=4)
     for yy, xx, k in itertools.product(range(height), range(width), range(3)):
@@ -267,7 +268,7 @@ def test_plugin_pixels_are_nets_and_quads_share_a_block(rgb, m, width, height):
     key = blue_noise_key(4, 3, 0)
     for k in range(3):
         w = sobol.pixel_words(j, k, n, "owen", key, pixel=code, blue_noise=True,
-                              zorder_levels=levels)
+                              zorder_levels=levels, layout="2d")
         as_float = np.stack([arrays.to_float32(c) for c in w], 1).reshape(height, width, n, 2)
         assert np.array_equal(as_float, pts[:, :, :, k]), k
         words = (np.stack(w, 1) * 2.0 ** -32).reshape(height, width, n, 2)

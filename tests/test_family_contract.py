@@ -197,9 +197,13 @@ def test_sequences_extend_and_point_sets_do_not(sampler_family):
 @pytest.mark.parametrize("m", [1, 3, 5])
 def test_claimed_nets_hold_in_every_pixel_and_pair(name, m, with_toy):
     sampler_family = sequences.record(name)
+    params = dict(sampler_family.pair_net_params)
     for scramble in sampler_family.scrambles:
         for pair in range(PAIRS):
-            pts = arrays.to_float64(words(sampler_family, 2 ** m, scramble, pair)).T
+            # the pixel position (pair 0) with the defaults, every pair with the params
+            # the claim names
+            pts = arrays.to_float64(words(sampler_family, 2 ** m, scramble, pair,
+                                          params=params if pair else None)).T
             for p, pixel in enumerate(pts.reshape(PIXELS, 2 ** m, 2)):
                 assert nets.is_net(pixel, m), (scramble, pair, p, nets.net_defects(pixel, m))
 

@@ -54,8 +54,10 @@ ALL_CONFIGS = [(k, s) for k in TYPES for s in scrambles(k)]
 @pytest.mark.parametrize("m", [2, 4, 6, 8])
 def test_pixel_position_is_a_net(kind, scramble, m):
     """2^m samples of a pixel (first pair, the position) form a (0, m, 2)-net, in every
-    pixel; later pairs too (padding keeps the per-pair stratification)."""
-    s = load(kind, sample_count=2 ** m, scramble=scramble)
+    pixel; later pairs too (padding keeps the per-pair stratification; for sobol in its 2d
+    layout, the family's ``pair_net_params``: 4d's blocks are tests/test_sobol_layout.py's)."""
+    s = load(kind, sample_count=2 ** m, scramble=scramble,
+             **dict(sequences.record(kind).pair_net_params))
     pts = pixel_pairs(s, pixels=5, pairs=3)
     for p in range(5):
         for k in range(3):

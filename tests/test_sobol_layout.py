@@ -132,14 +132,14 @@ def test_blocks_are_decorrelated():
     assert_groups_independent(pts, 4)
 
 
-def test_default_layout_is_2d_bit_for_bit():
+def test_default_layout_is_4d_bit_for_bit():
     use_variant("llvm_ad_rgb")
     a = ts.pixel_pairs(mi.load_dict({"type": "sobol", "sample_count": 16}), 8, 3)
     b = ts.pixel_pairs(mi.load_dict({"type": "sobol", "sample_count": 16, "layout": "2d"}), 8, 3)
     c = ts.pixel_pairs(mi.load_dict({"type": "sobol", "sample_count": 16, "layout": "4d"}), 8, 3)
-    assert np.array_equal(a, b)
-    assert np.array_equal(a[:, :, 0], c[:, :, 0])      # the same pixel positions
-    assert not np.array_equal(a[:, :, 1:], c[:, :, 1:])
+    assert np.array_equal(a, c)
+    assert np.array_equal(a[:, :, 0], b[:, :, 0])      # the same pixel positions
+    assert not np.array_equal(a[:, :, 1:], b[:, :, 1:])
 
 
 @pytest.mark.parametrize("value", ["3d", "4D", "", 4])

@@ -127,8 +127,11 @@ class Family:
 
     - ``count_limit``: the largest per-pixel set size (sample_count, max_sample_count) the
       family's ``check_count`` accepts;
-    - ``net_at_powers_of_two``: a pixel's 2^m samples form a (0, m, 2)-net in every
-      dimension pair (a sampler warns about other counts);
+    - ``net_at_powers_of_two``: a pixel's 2^m samples form a (0, m, 2)-net in the pixel
+      position and, with the parameters ``pair_net_params``, in every dimension pair (a
+      sampler warns about other counts). sobol's default layout, "4d", trades the later
+      pairs' (0, m, 2) for (3, m, 4)-nets in blocks of two pairs, so its
+      ``pair_net_params`` name the "2d" layout;
     - ``properties``: its extra plugin properties;
     - ``own_table``: set when its kernels always read a table of their own;
     - ``table_max_mb``: the default bound on the look-up table a sampler may build;
@@ -145,6 +148,7 @@ class Family:
     sampler: bool = True
     count_limit: int | None = None
     net_at_powers_of_two: bool = False
+    pair_net_params: tuple[tuple[str, Any], ...] = ()
     properties: tuple[Property, ...] = ()
     own_table: OwnTable | None = None
     table_max_mb: float = 256.0
@@ -275,6 +279,7 @@ def _parse_blue_noise(value, label):
 # --- the built-in families, in the order lists show them ---------------------------------
 
 register(Family("sobol", sobol, count_limit=hashing.MAX_COUNT, net_at_powers_of_two=True,
+                pair_net_params=(("layout", "2d"),),
                 properties=(Property("layout", _parse_layout),
                             Property("blue_noise", _parse_blue_noise))))
 register(Family(

@@ -257,7 +257,10 @@ def base_table_length(n: int, scramble: str, capacity: int | None = None, pixels
 
 
 LAYOUTS = ("2d", "4d")
-DEFAULT_LAYOUT = "2d"
+# The default since STORE_PROTOCOL 3: on the path-traced benchmark scenes (16 seeds) 4d's
+# error is 0.81-0.91x 2d's where the pixel and the lens, the wavelength or the sky's light
+# sample matter jointly, and within 2% of it elsewhere (docs/results.md, docs/design.md)
+DEFAULT_LAYOUT = "4d"
 
 
 def check_layout(layout, label: str = "layout") -> str:

@@ -178,7 +178,8 @@ class StudyConfig:
     scene_scenes: tuple = ("cornell", "rough_dielectric")
     scene_size: int = 32
     scene_spp: tuple = (16,)
-    scene_samplers: tuple = ("sobol", "sobol-4d", "independent", "multijitter", "ldsampler")
+    # (sobol is sobol-4d since 4d became the default layout; sobol-2d is the other layout)
+    scene_samplers: tuple = ("sobol", "sobol-2d", "independent", "multijitter", "ldsampler")
     scene_seeds: int = 4
     scene_ref_renders: int = 4
     scene_ref_spp: int = 256

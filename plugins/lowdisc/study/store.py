@@ -44,8 +44,9 @@ FILE_KEYS = ("image", "figure", "count_map", "files")
 # written under another protocol are neither reused nor collected. Bump it with any change
 # to rendering, timing or scoring that changes results (another warm-up or timer, a new
 # error measure, a fixed sampler or reference), so that a rerun in an old study directory
-# renders anew instead of passing old rows off as new. (1: ids without a protocol.)
-STORE_PROTOCOL = 2
+# renders anew instead of passing old rows off as new. (1: ids without a protocol; 3: the
+# sobol sampler's default layout became "4d".)
+STORE_PROTOCOL = 3
 
 # Age (seconds since last written) past which a temporary file is taken as left by a killed
 # run; far longer than any one write takes.
