@@ -204,7 +204,8 @@ class StudyConfig:
                    scene_scenes=("cornell", "rough_dielectric", "rough_conductor",
                                  "env_textured", "thin_lens", "glossy_small_light"),
                    scene_size=64, scene_spp=(16, 64, 256),
-                   scene_samplers=("sobol", "sobol-2d", "sobol-4d", "halton", "lattice",
+                   # (no sobol-4d: the same sampler as sobol, its default layout)
+                   scene_samplers=("sobol", "sobol-2d", "halton", "lattice",
                                    "hammersley", "independent", "stratified", "multijitter",
                                    "ldsampler", "orthogonal"),
                    scene_seeds=6, scene_ref_renders=8, scene_ref_spp=1024)
