@@ -34,7 +34,7 @@ def test_spectral_cornell_renders():
     """Finite with every sampler; not checked for non-negative RGB: a few wavelength
     samples per pixel convert to slightly negative sRGB values, with independent too."""
     use_variant("llvm_ad_spectral")
-    for label in ("independent", "sobol", "sobol-4d", "sobol-bn"):
+    for label in ("independent", "sobol", "sobol-2d", "sobol-bn", "sobol-4d-bn"):
         img = np.array(mi.render(bs.load("cornell_spectral", label, 4, 16), seed=0))
         assert np.all(np.isfinite(img)) and img.mean() > 0, label
 

@@ -1,9 +1,10 @@
 """Sobol's ``layout="4d"``: Owen-scrambled 4D Sobol blocks of two dimension pairs.
 
 The sampler contract and the sampler tests of test_sampler_contract.py and
-test_samplers.py are run again with every ``sobol`` sampler they load given
-``layout="4d"`` (their ``load`` wrapped), in scalar and llvm; then the properties of the
-layout itself: each block of a pixel's 2^m samples is a 4D net with the t claimed, its
+test_samplers.py run ``sobol`` in its default layout, 4d; here they are run again with
+every ``sobol`` sampler they load given ``layout="2d"`` (their ``load`` wrapped), in
+scalar and llvm, so that the option keeps the contract too; then the properties of the
+4d layout itself: each block of a pixel's 2^m samples is a 4D net with the t claimed, its
 pair projections nets with the t claimed, blocks are decorrelated, a depth-8 path tracer
 gives independent's mean, and a bad value is refused naming the parameter and the values.
 """
@@ -26,41 +27,42 @@ SCRAMBLES = sobol.SCRAMBLES
 
 
 @pytest.fixture
-def four_d(monkeypatch):
-    """Every sobol sampler the wrapped test modules load gets layout="4d"."""
+def two_d(monkeypatch):
+    """Every sobol sampler the wrapped test modules load gets layout="2d" (the default
+    is 4d, which those modules test unwrapped)."""
     for module in (tc, ts):
         original = module.load
 
         def load(kind, _original=original, **props):
             if kind == "sobol":
-                props = {"layout": "4d", **props}
+                props = {"layout": "2d", **props}
             return _original(kind, **props)
         monkeypatch.setattr(module, "load", load)
 
 
-# -- the existing contract, again with layout="4d" ----------------------------------------
+# -- the existing contract, again with layout="2d" ----------------------------------------
 
 @pytest.mark.parametrize("variant", tc.VARIANTS)
 @pytest.mark.parametrize("scramble", SCRAMBLES)
-def test_contract_one_pixel(four_d, variant, scramble):
+def test_contract_one_pixel(two_d, variant, scramble):
     tc.test_one_pixel_driven_from_python_is_the_documented_set(variant, "sobol", scramble)
 
 
 @pytest.mark.parametrize("variant", tc.VARIANTS)
 @pytest.mark.parametrize("n", [1, 2, 3])
-def test_contract_smallest_counts(four_d, variant, n):
+def test_contract_smallest_counts(two_d, variant, n):
     tc.test_smallest_counts(variant, "sobol", n)
 
 
 @pytest.mark.parametrize("variant", tc.VARIANTS)
-def test_contract_seed_clone_fork_and_seeds(four_d, variant):
+def test_contract_seed_clone_fork_and_seeds(two_d, variant):
     tc.test_seed_from_python_restarts_the_pixel(variant, "sobol")
     tc.test_clone_is_a_deep_copy_and_fork_is_fresh(variant, "sobol")
     tc.test_sampler_seed_and_render_seed_are_independent(variant, "sobol")
 
 
 @pytest.mark.parametrize("scramble", SCRAMBLES)
-def test_samplers_llvm(four_d, scramble):
+def test_samplers_llvm(two_d, scramble):
     use_variant("llvm_ad_rgb")
     ts.test_samples_in_unit_interval("sobol", scramble)
     ts.test_pairs_are_decorrelated("sobol", scramble)
@@ -153,12 +155,13 @@ def test_bad_layout_is_refused_naming_the_parameter_and_values(value):
         sobol.check_layout(value)
 
 
-def test_path_tracer_depth8_unbiased_with_4d():
-    """Mean brightness of a depth-8 Cornell box under sobol 4d equals independent's within
-    a 4-sigma bound from the spread over seeds."""
+@pytest.mark.parametrize("layout", sobol.LAYOUTS)
+def test_path_tracer_depth8_unbiased(layout):
+    """Mean brightness of a depth-8 Cornell box under sobol (either layout) equals
+    independent's within a 4-sigma bound from the spread over seeds."""
     use_variant("llvm_ad_rgb")
     means = {}
-    for name, props in (("independent", {}), ("sobol", {"layout": "4d"})):
+    for name, props in (("independent", {}), ("sobol", {"layout": layout})):
         d = mi.cornell_box()
         d["integrator"] = {"type": "path", "max_depth": 8}
         d["sensor"]["film"]["width"] = d["sensor"]["film"]["height"] = 32
@@ -171,11 +174,13 @@ def test_path_tracer_depth8_unbiased_with_4d():
     assert abs(a.mean() - b.mean()) < 4 * se + 1e-4 * a.mean(), (a.mean(), b.mean(), se)
 
 
-def test_table_gives_the_same_samples_with_4d():
-    """The look-up table serves dimensions 0, 1 of every block; 2, 3 are computed: the
-    samples are bit-identical to those generated on the fly. (Rendered images may differ
-    in the last bit, in both layouts: the two kernels are compiled differently.)"""
+@pytest.mark.parametrize("layout", sobol.LAYOUTS)
+def test_table_gives_the_same_samples(layout):
+    """In 4d the look-up table serves dimensions 0, 1 of every block and 2, 3 are
+    computed; in 2d it serves every pair's base points: either way the samples are
+    bit-identical to those generated on the fly. (Rendered images may differ in the last
+    bit, in both layouts: the two kernels are compiled differently.)"""
     use_variant("llvm_ad_rgb")
-    pts = [ts.pixel_pairs(mi.load_dict({"type": "sobol", "sample_count": 64, "layout": "4d",
+    pts = [ts.pixel_pairs(mi.load_dict({"type": "sobol", "sample_count": 64, "layout": layout,
                                         "table": table}), 8, 6) for table in (False, True)]
     assert np.array_equal(pts[0], pts[1])
