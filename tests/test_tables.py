@@ -80,3 +80,30 @@ def test_gfsr_always_reads_a_table():
 def test_halton_table_refuses_scrambles_it_cannot_hold():
     with pytest.raises(Exception, match="scramble 'none' only"):
         mi.load_dict({"type": "halton", "table": True, "scramble": "owen"})
+
+
+def test_table_in_a_scalar_variant_is_said_not_silent(monkeypatch):
+    """Scalar variants generate every sample (Mitsuba's per-pixel seeds have no bounded
+    range for a table): table=true there says so when the sampler loads, naming the
+    option and the variant, and its samples are the generated ones; in llvm no warning."""
+    warnings = []
+    real_log = mi.Log
+    monkeypatch.setattr(mi, "Log", lambda level, msg: warnings.append(msg)
+                        if level == mi.LogLevel.Warn else real_log(level, msg))
+    mi.load_dict({"type": "sobol", "sample_count": 16, "table": True})
+    assert warnings == [], warnings
+    use_variant("scalar_rgb")
+    try:
+        for kind, scramble in CASES:
+            warnings.clear()
+            s = mi.load_dict({"type": kind, "sample_count": 16, "table": True,
+                              "scramble": scramble})
+            said = [w for w in warnings if "table=true has no effect" in w]
+            assert len(said) == 1 and "scalar_rgb" in said[0] and kind in said[0], warnings
+            g = mi.load_dict({"type": kind, "sample_count": 16, "scramble": scramble})
+            for sampler in (s, g):
+                sampler.seed(3)
+            assert np.array_equal([list(s.next_2d()) for _ in range(3)],
+                                  [list(g.next_2d()) for _ in range(3)])
+    finally:
+        use_variant("llvm_ad_rgb")

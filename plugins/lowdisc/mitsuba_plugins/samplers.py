@@ -90,6 +90,12 @@ BLUE_NOISE_NOT_A_PASS = (
     "(lowdisc.bind_film(scene)).")
 
 
+TABLE_UNUSED_IN_SCALAR = (
+    "{label}: table=true has no effect in {variant}: scalar variants generate every "
+    "sample (the same samples a table would give), since Mitsuba seeds each pixel there "
+    "with an unbounded number that no table can cover; use a JIT variant (llvm_ad_*, "
+    "cuda_ad_*) to read samples from a look-up table.")
+
 BLUE_NOISE_SHORT_OF_CAPACITY = (
     "{label}: blue_noise with max_sample_count {top} above sample_count {spp}: a pixel's "
     "{spp} samples take part of its block of {block} sequence indices, so neighbouring "
@@ -220,6 +226,9 @@ class LowdiscSampler:
                 f"{self._label()}: blue_noise needs a JIT variant (llvm_ad_*, cuda_ad_*): "
                 f"in {mi.variant()} Mitsuba renders block by block and seeds every pixel "
                 "separately, so the sampler never sees the image's pixel layout")
+        if self.config["table"] and self.family.own_table is None and not self._jit:
+            mi.Log(mi.LogLevel.Warn, TABLE_UNUSED_IN_SCALAR.format(
+                label=self._label(), variant=mi.variant()))
         self.set_sample_count(self.config["sample_count"])
         top = self.config["max_sample_count"]
         if self.blue_noise and top > self.sample_count():
