@@ -119,11 +119,14 @@ def test_pixels_are_nets_and_quads_larger_nets(m, scramble):
 @pytest.mark.parametrize("m", [2, 4])
 def test_4d_blocks_are_nets_with_blue_noise(m):
     """layout="4d" with blue noise: each pixel's block of two pairs is a (3, m, 4)-net,
-    as without blue noise."""
+    as without blue noise, and the block's first pair keeps the blue-noise structure (a
+    pixel a (0, m, 2)-net, a 2x2 quad of pixels a (0, m + 2, 2)-net)."""
     a, b = zpoints(2, m, 2, layout="4d"), zpoints(2, m, 3, layout="4d")
     for p in range(16):
         assert nets.is_net(np.concatenate([a[p], b[p]], 1), m, t=min(3, m))
         assert nets.is_net(a[p], m)
+    for q in range(4):
+        assert nets.is_net(a[4 * q:4 * q + 4].reshape(-1, 2), m + 2), q
 
 
 def test_pairs_are_decorrelated_and_pixels_differ():

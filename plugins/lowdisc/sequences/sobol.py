@@ -300,7 +300,8 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     (pair 2b dimensions 0, 1; pair 2b + 1 dimensions 2, 3), shuffled by the nested index
     shuffle keyed by (pixel, block) (block 0 unshuffled and scrambled as pair 0 of "2d":
     the same pixel positions, bit for bit) and each of the
-    four coordinates Owen-scrambled with its own key. So the 2^m samples of a pixel form a
+    four coordinates scrambled with its own key (Owen's nested scramble, or a digital
+    shift with ``scramble="xor"``). So the 2^m samples of a pixel form a
     4D digital net in every block: a (3, m, 4)-net by Sobol's construction (t = sum of
     degrees - 1 of the polynomials x, x + 1, x^2 + x + 1, x^3 + x + 1), whose pairs (0, 1)
     is a (0, m, 2)-net and the other projections nets of small t (tests/test_sobol_layout.py
@@ -326,8 +327,8 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     block of 2^bits indices, placed along the Z curve by a nested random permutation of
     the Morton digits, with the sample bits shuffled by a nested shuffle, both keyed per
     pair, and the point Owen-scrambled (or shifted) by a per-pair key, not per pixel.
-    ``scramble="none"``: pair 0 in plain Morton order, later pairs through fixed keyed
-    permutations, no point scramble. No look-up table (``base``) serves this layout: its
+    ``scramble="none"``: group 0 (pair 0 in "2d"; block 0, pairs 0 and 1, in "4d") in
+    plain Morton order, later groups through fixed keyed permutations, no point scramble. No look-up table (``base``) serves this layout: its
     indices span the whole tile.
     """
     bits = index_bits(hashing.check_capacity(check_count(n), capacity))
