@@ -78,8 +78,10 @@ def config_label(config: dict) -> str:
 
 
 # Selectable with --samplers only: Halton with exact per-digit Owen scrambling, its default
-# before "affine"; Sobol with its 4D block layout (issue 12's time target names it).
-EXTRA = ({"type": "halton", "scramble": "owen"}, {"type": "sobol", "layout": "4d"})
+# before "affine"; Sobol in its 2d layout (the default is 4d, issue 12's time target) and
+# sobol-4d, the default named explicitly (the same sampler as sobol).
+EXTRA = ({"type": "halton", "scramble": "owen"}, {"type": "sobol", "layout": "2d"},
+         {"type": "sobol", "layout": "4d"})
 
 
 SCENES = {"cornell_box": ("rgb", cornell), "zoneplate": ("mono", zoneplate)}
@@ -93,8 +95,8 @@ def main(argv=None):
                     "chosen per scene)")
     ap.add_argument("--scenes", default="cornell_box,zoneplate")
     ap.add_argument("--samplers", default=None, help="comma-separated subset of the labels "
-                    "(e.g. independent,halton,halton-none; also halton-owen, not run by "
-                    "default); independent is always included")
+                    "(e.g. independent,halton,halton-none; also halton-owen and sobol-2d, "
+                    "not run by default); independent is always included")
     ap.add_argument("--out", default="results/bench_samplers")
     args = ap.parse_args(argv)
 

@@ -4,7 +4,7 @@ freedom, no assumption about pixels). For the cells bench_scenes.py flags with |
 from a handful of seeds.
 
     python experiments/scene_bias_check.py SCENE SPP [--seeds 24] [--size 32]
-        [--samplers sobol,sobol-4d,ldsampler,multijitter]
+        [--samplers sobol,sobol-2d,ldsampler,multijitter]
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ def main(argv=None):
     ap.add_argument("spp", type=int)
     ap.add_argument("--seeds", type=int, default=24)
     ap.add_argument("--size", type=int, default=32)
-    ap.add_argument("--samplers", default="sobol,sobol-4d,ldsampler,multijitter")
+    ap.add_argument("--samplers", default="sobol,sobol-2d,ldsampler,multijitter")
     args = ap.parse_args(argv)
     from lowdisc import variants
     import mitsuba as mi
