@@ -14,7 +14,7 @@ the reference (module doc of ``lowdisc.benchmark_scenes``).
 
     python experiments/bench_scenes.py [--scenes cornell,...] [--spp 16,64,256]
         [--size 64] [--seeds 4] [--ref-renders 8] [--ref-spp 1024]
-        [--samplers sobol,sobol-4d,...] [--variant llvm_ad_rgb] [--out results/bench_scenes]
+        [--samplers sobol,sobol-2d,...] [--variant llvm_ad_rgb] [--out results/bench_scenes]
 
 Writes bench_scenes.json (rows) and bench_scenes.md (tables and the targets' verdict) to
 --out; references are cached there as .npz. Prints the tables.
@@ -113,6 +113,46 @@ def scenes_with_references(args, scenes, out: Path):
         yield scene, variant, ref
 
 
+def relabelled(ap, rows, rename: str | None) -> list[dict]:
+    """``rows`` with their sampler labels renamed by ``rename`` ("old=new,..."; all at
+    once, so sobol=sobol-2d,sobol-4d=sobol swaps); then every label is checked against
+    what it means now (``bs.SAMPLERS``): a row that records other properties, or none
+    (rows written before they were recorded, under an older store protocol), is said on
+    stderr, since a default such as sobol's layout may have changed since."""
+    import sys
+    from lowdisc.study.store import STORE_PROTOCOL
+    mapping = {}
+    for item in (rename.split(",") if rename else []):
+        old, sep, new = item.partition("=")
+        if not sep or not old or not new:
+            ap.error(f"--rename: expected OLD=NEW pairs separated by commas, got {item!r}")
+        if old in mapping:
+            ap.error(f"--rename: {old!r} renamed twice")
+        if new not in bs.SAMPLERS:
+            ap.error(f"--rename: unknown sampler {new!r}; choose from {', '.join(bs.SAMPLERS)}")
+        mapping[old] = new
+    out = []
+    for r in rows:
+        r = {**r, "sampler": mapping.get(r["sampler"], r["sampler"])}
+        out.append(r)
+    unrecorded = sorted({r["sampler"] for r in out if "sampler_props" not in r})
+    if unrecorded:
+        print(f"note: the rows of {', '.join(unrecorded)} do not record their sampler's "
+              f"properties (written before store protocol {STORE_PROTOCOL}): their labels "
+              "are taken as they now mean; relabel with --rename if a default changed "
+              "since (sobol's layout became 4d in protocol 3)", file=sys.stderr)
+    for r in out:
+        now = bs.SAMPLERS.get(r["sampler"])
+        if "sampler_props" in r and now is not None and (
+                r["sampler_type"], bs.sampler_meaning(r["sampler_type"], r["sampler_props"])) \
+                != (now[0], bs.sampler_meaning(*now)):
+            print(f"note: rows labelled {r['sampler']!r} were rendered with "
+                  f"{r['sampler_type']} {r['sampler_props']}, which the label does not "
+                  f"name now ({now[0]} {bs.sampler_meaning(*now)})", file=sys.stderr)
+            break
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_scene_options(ap, scenes=bs.SCENES, spp="16,64,256", seeds=4)
@@ -122,9 +162,15 @@ def main(argv=None):
     ap.add_argument("--from-json", nargs="+", default=None, metavar="JSON",
                     help="write the tables from the rows of these bench_scenes.json files "
                          "(e.g. a run cut short) instead of rendering")
+    ap.add_argument("--rename", default=None, metavar="OLD=NEW,...",
+                    help="with --from-json: relabel samplers of the rows (e.g. rows written "
+                         "when sobol's default layout was 2d: sobol=sobol-2d,sobol-4d=sobol)")
     args = ap.parse_args(argv)
+    if args.rename and not args.from_json:
+        ap.error("--rename relabels the rows of --from-json; give --from-json too")
     if args.from_json:
         rows = [r for p in args.from_json for r in json.loads(Path(p).read_text())["rows"]]
+        rows = relabelled(ap, rows, args.rename)
         lines = report_lines(rows, "rows of " + ", ".join(args.from_json))
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)

@@ -72,6 +72,21 @@ MITSUBA = (("independent", "independent", {}), ("stratified", "stratified", {}),
 SAMPLERS = {label: (kind, props) for label, kind, props in LOWDISC + MITSUBA}
 MITSUBA_LABELS = tuple(label for label, _, _ in MITSUBA)
 
+
+def sampler_meaning(kind: str, props: dict) -> dict:
+    """``props`` with the defaults of a lowdisc family's extra properties filled in (as
+    its ``pixel_words`` defines them: sobol's ``layout`` is "4d" unless given), so that
+    what a label meant when a row was written can be compared with what it means now."""
+    import inspect
+    from . import sequences
+    if kind not in sequences.SAMPLER_NAMES:
+        return dict(props)
+    family = sequences.record(kind)
+    signature = inspect.signature(family.impl.pixel_words).parameters
+    full = {p.name: signature[p.name].default for p in family.properties
+            if p.name in signature and signature[p.name].default is not inspect.Parameter.empty}
+    return {**full, **props}
+
 SKY_VERSION = 1
 
 
@@ -204,6 +219,7 @@ def compare(name: str, size: int, spp: int, samplers, seeds: int, ref: Reference
     import functools
     from . import timing
     from .study.scored_renders import render_scene
+    from .study.store import STORE_PROTOCOL
     samplers = list(samplers)
     if "independent" not in samplers:
         raise ValueError("compare() needs 'independent' among the samplers: it is the time base")
@@ -220,7 +236,12 @@ def compare(name: str, size: int, spp: int, samplers, seeds: int, ref: Reference
         imgs = [np.array(v, dtype=np.float64) for v in rounds.values[k]]
         ratio = float(rounds.paired_ratio(k, base))
         sc = scores(imgs, ref)
+        kind, props = SAMPLERS[label]
         rows.append({"scene": name, "size": int(size), "spp": int(spp), "sampler": label,
+                     # what the label meant (defaults, such as sobol's layout, change
+                     # with the store protocol): --from-json checks it
+                     "sampler_type": kind, "sampler_props": sampler_meaning(kind, props),
+                     "store_protocol": STORE_PROTOCOL,
                      "spp_rendered": rendered[k], "seeds": int(seeds),
                      "max_depth": int(max_depth),
                      "time_median_s": float(rounds.series[k].median),
