@@ -36,8 +36,10 @@ Parameters:
   Mitsuba's ``path`` at ``max_depth=1`` still draws its light, BSDF and Russian-roulette
   samples inside its loop, masked off but computed).
 
-With ``"solid_angle"`` each light sample consumes ``next_1d`` (primitive choice) and
-``next_2d`` (direction), with ``"area"`` one ``next_2d`` (Mitsuba reuses it for the choice);
+With ``"solid_angle"`` (and ``"projected_solid_angle"``) each light sample consumes
+``next_2d`` (direction) and then ``next_1d`` (primitive choice), in that order so that the
+direction takes the pair after the camera's (in sobol's 4d layout, the same block as the
+pixel position); with ``"area"`` one ``next_2d`` (Mitsuba reuses it for the choice);
 each BSDF sample ``next_1d`` and ``next_2d``. A light sample is tested by a shadow ray to
 the sampled point and the emitter is evaluated there, so solid-angle sampling accepts
 emitters of uniform radiance only (a clear error otherwise; ``"area"`` handles textures).
@@ -301,8 +303,12 @@ def make_integrator_class():
             where float32 directions are coarser than the light (seen: 10% energy lost
             on scenes/plane_tiny_triangle.xml).
             """
-            index, _ = lights["dist"].sample_reuse(sampler.next_1d(active), active)
+            # the direction's pair first: it directly follows the camera's pixel pair, so
+            # in sobol's 4d layout the two share block 0 (pixel and light sample
+            # stratified jointly, as Mitsuba's path draws its emitter sample); the
+            # primitive choice follows
             u = sampler.next_2d(active)
+            index, _ = lights["dist"].sample_reuse(sampler.next_1d(active), active)
             kind, p0, e1, e2, prob = self._primitive(lights, index, active)
             x = si.p
             if self.light_sampling == "projected_solid_angle":

@@ -45,8 +45,9 @@ FILE_KEYS = ("image", "figure", "count_map", "files")
 # to rendering, timing or scoring that changes results (another warm-up or timer, a new
 # error measure, a fixed sampler or reference), so that a rerun in an old study directory
 # renders anew instead of passing old rows off as new. (1: ids without a protocol; 3: the
-# sobol sampler's default layout became "4d".)
-STORE_PROTOCOL = 3
+# sobol sampler's default layout became "4d"; 4: lowdisc_direct draws a solid-angle or
+# projected-solid-angle light sample's direction before its primitive choice.)
+STORE_PROTOCOL = 4
 
 # Age (seconds since last written) past which a temporary file is taken as left by a killed
 # run; far longer than any one write takes.
