@@ -138,9 +138,10 @@ def relabelled(ap, rows, rename: str | None) -> list[dict]:
     unrecorded = sorted({r["sampler"] for r in out if "sampler_props" not in r})
     if unrecorded:
         print(f"note: the rows of {', '.join(unrecorded)} do not record their sampler's "
-              f"properties (written before store protocol {STORE_PROTOCOL}): their labels "
-              "are taken as they now mean; relabel with --rename if a default changed "
-              "since (sobol's layout became 4d in protocol 3)", file=sys.stderr)
+              "properties (rows written before 2026-12-22 do not): their labels are taken "
+              f"as they mean now (store protocol {STORE_PROTOCOL}); relabel with --rename "
+              "if a default changed since (sobol's layout became 4d in protocol 3)",
+              file=sys.stderr)
     for r in out:
         now = bs.SAMPLERS.get(r["sampler"])
         if "sampler_props" in r and now is not None and (

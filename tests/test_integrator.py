@@ -178,7 +178,7 @@ def test_solid_angle_sampling_is_refused_in_scalar_variants():
 
 
 def test_projected_solid_angle_renders_converge_to_lamberts_formula():
-    """light_sampling='projected_solid_angle' under the large triangle: mean over 8 seeds
+    """light_sampling='projected_solid_angle' under the large triangle: mean over 32 seeds
     of 16 spp renders within the confidence bound of the exact pixel values (per pixel 7
     standard errors, the image mean 4), no NaN; and with light samples only
     (bsdf_samples=0) every pixel's error is far below solid-angle sampling's, the
@@ -187,11 +187,12 @@ def test_projected_solid_angle_renders_converge_to_lamberts_formula():
     sc = load("plane_large_triangle", "mono", sampler="independent", spp=16, width=16,
               height=16, light_sampling="projected_solid_angle")
     ref = plane_light_reference(sc)
-    imgs = np.array([np.array(mi.render(sc, seed=s))[..., 0] for s in range(8)],
+    seeds = 32     # not 8: see test_every_mis_heuristic_converges_to_lamberts_formula
+    imgs = np.array([np.array(mi.render(sc, seed=s))[..., 0] for s in range(seeds)],
                     dtype=np.float64)
     assert np.isfinite(imgs).all()
     err = imgs.mean(axis=0) - ref
-    se = np.maximum(imgs.std(axis=0, ddof=1) / np.sqrt(8), 1e-6 * ref)
+    se = np.maximum(imgs.std(axis=0, ddof=1) / np.sqrt(seeds), 1e-6 * ref)
     assert np.all(np.abs(err) < 7 * se)
     assert abs(err.mean()) < 4 * np.sqrt(np.mean(se ** 2) / err.size) + 1e-6 * ref.mean()
     # Sobol pixel positions, so that what is left is the light estimate's own error
@@ -237,20 +238,24 @@ MIS = ("power", "balance", "max")
 @pytest.mark.parametrize("mis", MIS)
 @pytest.mark.parametrize("strategy", ["solid_angle", "projected_solid_angle"])
 def test_every_mis_heuristic_converges_to_lamberts_formula(strategy, mis):
-    """Each heuristic's weights sum to 1: under the large triangle the mean over 8 seeds of
-    16 spp renders is within the confidence bound of the exact pixel values (per pixel 7
-    standard errors, the image mean 4), no NaN."""
+    """Each heuristic's weights sum to 1: under the large triangle the mean over 32 seeds
+    of 16 spp renders is within the confidence bound of the exact pixel values (per pixel 7
+    standard errors, the image mean 4), no NaN. (32 seeds, not 8: a standard error
+    estimated from 8 values has Student's t tails with 7 degrees of freedom, under which
+    one of 256 pixels passes 7 of them about 5% of the time without any bias; seen when
+    the light's sample order changed.)"""
     from lowdisc.mitsuba_plugins.scenes import plane_light_reference
     sc = load("plane_large_triangle", "mono", sampler="independent", spp=16, width=16,
               height=16, light_sampling=strategy)
     ref = plane_light_reference(sc)
     integrator = mi.load_dict({"type": "lowdisc_direct", "light_sampling": strategy,
                                "mis": mis})
+    seeds = 32
     imgs = np.array([np.array(mi.render(sc, seed=s, integrator=integrator))[..., 0]
-                     for s in range(8)], dtype=np.float64)
+                     for s in range(seeds)], dtype=np.float64)
     assert np.isfinite(imgs).all()
     err = imgs.mean(axis=0) - ref
-    se = np.maximum(imgs.std(axis=0, ddof=1) / np.sqrt(8), 1e-6 * ref)
+    se = np.maximum(imgs.std(axis=0, ddof=1) / np.sqrt(seeds), 1e-6 * ref)
     assert np.all(np.abs(err) < 7 * se), (strategy, mis, np.max(np.abs(err) / se))
     assert abs(err.mean()) < 4 * np.sqrt(np.mean(se ** 2) / err.size) + 1e-6 * ref.mean()
 
