@@ -131,10 +131,10 @@ def relabelled(ap, rows, rename: str | None) -> list[dict]:
         if new not in bs.SAMPLERS:
             ap.error(f"--rename: unknown sampler {new!r}; choose from {', '.join(bs.SAMPLERS)}")
         mapping[old] = new
-    out = []
-    for r in rows:
-        r = {**r, "sampler": mapping.get(r["sampler"], r["sampler"])}
-        out.append(r)
+    unused = sorted(set(mapping) - {r["sampler"] for r in rows})
+    if unused:
+        ap.error(f"--rename: no row is labelled {', '.join(map(repr, unused))}")
+    out = [{**r, "sampler": mapping.get(r["sampler"], r["sampler"])} for r in rows]
     unrecorded = sorted({r["sampler"] for r in out if "sampler_props" not in r})
     if unrecorded:
         print(f"note: the rows of {', '.join(unrecorded)} do not record their sampler's "
@@ -142,15 +142,31 @@ def relabelled(ap, rows, rename: str | None) -> list[dict]:
               f"as they mean now (store protocol {STORE_PROTOCOL}); relabel with --rename "
               "if a default changed since (sobol's layout became 4d in protocol 3)",
               file=sys.stderr)
+    changed, gone, protocols = {}, set(), set()
     for r in out:
+        if "sampler_props" not in r:
+            continue
+        protocols.add(r.get("store_protocol"))
         now = bs.SAMPLERS.get(r["sampler"])
-        if "sampler_props" in r and now is not None and (
-                r["sampler_type"], bs.sampler_meaning(r["sampler_type"], r["sampler_props"])) \
-                != (now[0], bs.sampler_meaning(*now)):
-            print(f"note: rows labelled {r['sampler']!r} were rendered with "
-                  f"{r['sampler_type']} {r['sampler_props']}, which the label does not "
-                  f"name now ({now[0]} {bs.sampler_meaning(*now)})", file=sys.stderr)
-            break
+        if now is None:
+            gone.add(r["sampler"])
+            continue
+        then = bs.sampler_meaning(r["sampler_type"], r["sampler_props"])
+        if (r["sampler_type"], then) != (now[0], bs.sampler_meaning(*now)):
+            changed[r["sampler"]] = (r["sampler_type"], r["sampler_props"])
+    for label, (kind, props) in sorted(changed.items()):
+        now = bs.SAMPLERS[label]
+        print(f"note: rows labelled {label!r} were rendered with {kind} {props}, which the "
+              f"label does not name now ({now[0]} {bs.sampler_meaning(*now)})",
+              file=sys.stderr)
+    if gone:
+        print(f"note: no sampler is labelled {', '.join(sorted(gone))} now; their rows are "
+              "reported under the label they recorded", file=sys.stderr)
+    older = sorted(p for p in protocols if p != STORE_PROTOCOL)
+    if older:
+        print(f"note: rows written under store protocol {', '.join(map(str, older))} (now "
+              f"{STORE_PROTOCOL}): a rerun of the code today may render them differently",
+              file=sys.stderr)
     return out
 
 

@@ -70,3 +70,22 @@ def test_rename_without_rows_is_refused(bench, capsys):
     with pytest.raises(SystemExit):
         bench.main(["--rename", "sobol=sobol-2d"])
     assert "--from-json" in capsys.readouterr().err
+
+
+def test_every_changed_label_is_said_and_older_protocols_too(bench, tmp_path, capsys):
+    old = {"store_protocol": 2}
+    rows = [row("sobol", 0.125, sampler_type="sobol", sampler_props={"layout": "2d"}, **old),
+            row("halton", 0.1, sampler_type="halton", sampler_props={"scramble": "owen"}, **old),
+            row("zsobol", 0.1, sampler_type="sobol", sampler_props={}, **old),
+            row("independent", 0.25, sampler_type="independent", sampler_props={}, **old)]
+    run(bench, tmp_path, rows)
+    err = capsys.readouterr().err
+    assert "labelled 'sobol'" in err and "labelled 'halton'" in err, err
+    assert "no sampler is labelled zsobol now" in err, err
+    assert "store protocol 2" in err, err
+
+
+def test_a_rename_of_a_label_no_row_has_is_refused(bench, tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        run(bench, tmp_path, [row("independent", 0.25)], "--rename", "sobl=sobol")
+    assert "no row is labelled 'sobl'" in capsys.readouterr().err

@@ -120,13 +120,15 @@ def test_pixels_are_nets_and_quads_larger_nets(m, scramble):
 def test_4d_blocks_are_nets_with_blue_noise(m):
     """layout="4d" with blue noise: each pixel's block of two pairs is a (3, m, 4)-net,
     as without blue noise, and the block's first pair keeps the blue-noise structure (a
-    pixel a (0, m, 2)-net, a 2x2 quad of pixels a (0, m + 2, 2)-net)."""
+    pixel a (0, m, 2)-net, a 2x2 quad of pixels a (0, m + 2, 2)-net, the 4x4 square a
+    (0, m + 4, 2)-net)."""
     a, b = zpoints(2, m, 2, layout="4d"), zpoints(2, m, 3, layout="4d")
     for p in range(16):
         assert nets.is_net(np.concatenate([a[p], b[p]], 1), m, t=min(3, m))
         assert nets.is_net(a[p], m)
     for q in range(4):
         assert nets.is_net(a[4 * q:4 * q + 4].reshape(-1, 2), m + 2), q
+    assert nets.is_net(a.reshape(-1, 2), m + 4)      # the 4x4 square of all 16 pixels
 
 
 def test_pairs_are_decorrelated_and_pixels_differ():

@@ -3,7 +3,8 @@ the light sample's 2D pair, whatever the light sampling. In sobol's default 4d l
 pairs 0 and 1 form block 0, so the light sample is stratified jointly with the pixel
 position (docs/design.md, "Sobol's layout"); solid angle and projected solid angle drew
 the primitive choice first until 2026-12-22, which gave block 0's second slot to a 1D
-choice (measured: 0.83-0.88x the error on the Cornell boxes since, docs/results.md).
+choice (measured: 0.83-0.88x the error on the Cornell boxes since, docs/results.md). The
+pinhole mono scene here is that case; a thin lens or a wavelength would take pair 1.
 
 Recorded in llvm, where each call draws one dimension (pair) for the whole wavefront, by
 wrapping the sampler class's next_1d and next_2d."""
