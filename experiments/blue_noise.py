@@ -42,10 +42,9 @@ from bench_scenes import (add_scene_options, checked_scene_options,  # noqa: E40
 from lowdisc import benchmark_scenes as bs  # noqa: E402
 from lowdisc.metrics import error_spectrum  # noqa: E402
 
-# blue noise against the same layout without it: the 2d layout, sobol's default when
-# these were measured (sobol-4d-bn against sobol: --pair 4d)
+# blue noise against the same layout without it, as (without, with) labels: the 2d
+# layout, sobol's default when these were measured (sobol-4d-bn against sobol: --pair 4d)
 PAIRS = {"2d": ("sobol-2d", "sobol-bn"), "4d": ("sobol", "sobol-4d-bn")}
-DEFAULT, BLUE = PAIRS["2d"]
 # --analytic: the project's direct-light and pattern scenes: exact pixel values (the
 # planes, the zone plate; mono) or, for the direct-light Cornell boxes (rgb), the mean of
 # --ref-renders independent renders of --ref-spp
@@ -142,13 +141,23 @@ def analytic_reference(name: str, size: int, out: Path, ref_spp: int, renders: i
     return ref
 
 
-def analytic_rows(name: str, size: int, spp: int, seeds: int, variant: str, ref):
-    """Rows and error stacks of independent, DEFAULT and BLUE on ``ANALYTIC`` scene
-    ``name`` against ``ref`` (its noise, if any, subtracted as for the benchmark)."""
+def seed_mean_t(err, ref) -> float:
+    """Bias t of the per-seed image means of ``err`` (seeds, H, W, C) against ``ref``,
+    its own uncertainty included: valid whatever the correlation between pixels (the
+    benchmark's bias_t assumes independent pixels, which blue-noise pixels are not)."""
+    m = err.mean(axis=(1, 2, 3))
+    se_r2 = float(np.sum(ref.var_of_mean)) / ref.mean.size ** 2
+    return float(m.mean() / math.sqrt(m.var(ddof=1) / len(m) + se_r2))
+
+
+def analytic_rows(name: str, size: int, spp: int, seeds: int, variant: str, ref, pair):
+    """Rows and error stacks of independent and the ``pair`` of labels (without, with
+    blue noise) on ``ANALYTIC`` scene ``name`` against ``ref`` (its noise, if any,
+    subtracted as for the benchmark)."""
     import mitsuba as mi
     from lowdisc import timing
     rows, errors = [], {}
-    for label in ("independent", DEFAULT, BLUE):
+    for label in ("independent", *pair):
         kind, props = bs.SAMPLERS[label]
         scene = analytic_load(name, kind, spp, size, props)
         times, imgs = [], []
@@ -161,9 +170,7 @@ def analytic_rows(name: str, size: int, spp: int, seeds: int, variant: str, ref)
         del scene
         err = np.stack(imgs) - ref.mean
         mse = np.mean(err ** 2, axis=(1, 2, 3)) - ref.noise_mse
-        per_seed = err.mean(axis=(1, 2, 3))
-        se_r2 = float(np.sum(ref.var_of_mean)) / ref.mean.size ** 2
-        t = float(per_seed.mean() / np.sqrt(per_seed.var(ddof=1) / seeds + se_r2))
+        t = seed_mean_t(err, ref)
         rows.append({"scene": name, "size": size, "spp": spp, "sampler": label,
                      "seeds": seeds, "variant": variant,
                      "rel_rmse": float(np.sqrt(max(0.0, mse.mean()) / ref.mean_square)),
@@ -173,18 +180,20 @@ def analytic_rows(name: str, size: int, spp: int, seeds: int, variant: str, ref)
     return rows, errors
 
 
-def table_lines(rows, cutoff: float) -> list[str]:
-    out = [f"| scene | spp | rel RMSE {DEFAULT} | rel RMSE {BLUE} | RMSE bn / default | "
-           f"low-freq ratio independent | low-freq ratio {DEFAULT} | low-freq ratio {BLUE} | "
+def table_lines(rows, cutoff: float, pair) -> list[str]:
+    """The results table of ``pair`` (without, with blue noise) from ``rows``."""
+    without, blue = pair
+    out = [f"| scene | spp | rel RMSE {without} | rel RMSE {blue} | RMSE bn / default | "
+           f"low-freq ratio independent | low-freq ratio {without} | low-freq ratio {blue} | "
            f"low-freq bn / default | time bn / default | bias t bn | top-1% energy share "
            f"default / bn | target met? |",
            "|---" * 13 + "|"]
     met = {}
     for r in rows:
-        if r["sampler"] != BLUE:
+        if r["sampler"] != blue:
             continue
         d = next(x for x in rows if x["scene"] == r["scene"] and x["spp"] == r["spp"]
-                 and x["sampler"] == DEFAULT)
+                 and x["sampler"] == without)
         i = next(x for x in rows if x["scene"] == r["scene"] and x["spp"] == r["spp"]
                  and x["sampler"] == "independent")
         q_rmse = r["rel_rmse"] / d["rel_rmse"]
@@ -232,8 +241,7 @@ def main(argv=None):
                          "mono; the direct-light Cornell boxes, rgb)")
     args = ap.parse_args(argv)
     scenes, spps = checked_scene_options(ap, args)
-    global DEFAULT, BLUE
-    DEFAULT, BLUE = PAIRS[args.pair]
+    pair = PAIRS[args.pair]
     if not 0 < args.cutoff < 1:
         ap.error("--cutoff must be in (0, 1) (a fraction of Nyquist)")
 
@@ -244,7 +252,7 @@ def main(argv=None):
     rows, spectra = [], {}
     for scene, variant, ref in scenes_with_references(args, scenes, out):
         for n in spps:
-            group = bs.compare(scene, args.size, n, ["independent", DEFAULT, BLUE],
+            group = bs.compare(scene, args.size, n, ["independent", *pair],
                                args.seeds, ref, args.max_depth, keep_images=True)
             errors = {}
             for r in group:
@@ -253,13 +261,7 @@ def main(argv=None):
                 # per-seed MSE (reference noise subtracted): the seeds are independent
                 # images, so their spread gives the RMSE's standard error
                 r["mse_seeds"] = (np.mean(err ** 2, axis=(1, 2, 3)) - ref.noise_mse).tolist()
-                # bias t from the per-seed image means: valid whatever the correlation
-                # between pixels (the benchmark's bias_t assumes independent pixels, which
-                # blue-noise pixels are not)
-                m = err.mean(axis=(1, 2, 3))
-                se_r2 = float(np.sum(ref.var_of_mean)) / ref.mean.size ** 2
-                r["bias_t_seed_means"] = float(m.mean() / math.sqrt(
-                    m.var(ddof=1) / len(m) + se_r2))
+                r["bias_t_seed_means"] = seed_mean_t(err, ref)
                 r["low_freq_ratio"] = error_spectrum.low_frequency_ratio(
                     err, args.cutoff, noise_var=ref.var_of_mean)
                 r["low_freq_ratio_raw"] = error_spectrum.low_frequency_ratio(err, args.cutoff)
@@ -283,7 +285,8 @@ def main(argv=None):
             variant = variants.set_variant(variants.in_colour(args.variant, colour))
             ref = analytic_reference(name, args.size, out, args.ref_spp, args.ref_renders)
             for n in spps:
-                group, errors = analytic_rows(name, args.size, n, args.seeds, variant, ref)
+                group, errors = analytic_rows(name, args.size, n, args.seeds, variant, ref,
+                                              pair)
                 for r in group:
                     err = errors[r["sampler"]]
                     r["low_freq_ratio"] = error_spectrum.low_frequency_ratio(
@@ -306,7 +309,7 @@ def main(argv=None):
         {"machine": machine, "args": vars(args), "rows": rows, "spectra": spectra}, indent=1))
     lines = [f"Machine: {machine}. {args.size}x{args.size}, max_depth {args.max_depth}, "
              f"{args.seeds} seeds; reference: {args.ref_renders} independent renders of "
-             f"{args.ref_spp} spp.", ""] + table_lines(rows, args.cutoff)
+             f"{args.ref_spp} spp.", ""] + table_lines(rows, args.cutoff, pair)
     text = "\n".join(lines) + "\n"
     (out / "blue_noise.md").write_text(text)
     results = Path("results")

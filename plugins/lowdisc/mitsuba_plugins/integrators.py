@@ -39,8 +39,9 @@ Parameters:
 With ``"solid_angle"`` (and ``"projected_solid_angle"``) each light sample consumes
 ``next_2d`` (direction) and then ``next_1d`` (primitive choice), in that order so that the
 direction takes the pair after the camera's (in sobol's 4d layout, with a pinhole camera
-outside spectral variants, the same block as the pixel position); with ``"area"`` one ``next_2d`` (Mitsuba reuses it for the choice);
-each BSDF sample ``next_1d`` and ``next_2d``. A light sample is tested by a shadow ray to
+outside spectral variants, the same block as the pixel position); with ``"area"`` one
+``next_2d`` (Mitsuba reuses it for the choice); each BSDF sample ``next_1d`` and
+``next_2d``. A light sample is tested by a shadow ray to
 the sampled point and the emitter is evaluated there, so solid-angle sampling accepts
 emitters of uniform radiance only (a clear error otherwise; ``"area"`` handles textures).
 """

@@ -328,8 +328,8 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     the Morton digits, with the sample bits shuffled by a nested shuffle, both keyed per
     pair, and the point Owen-scrambled (or shifted) by a per-pair key, not per pixel.
     ``scramble="none"``: group 0 (pair 0 in "2d"; block 0, pairs 0 and 1, in "4d") in
-    plain Morton order, later groups through fixed keyed permutations, no point scramble. No look-up table (``base``) serves this layout: its
-    indices span the whole tile.
+    plain Morton order, later groups through fixed keyed permutations, no point scramble.
+    No look-up table (``base``) serves this layout: its indices span the whole tile.
     """
     bits = index_bits(hashing.check_capacity(check_count(n), capacity))
     if scramble not in SCRAMBLES:
