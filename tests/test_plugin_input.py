@@ -272,12 +272,12 @@ def test_none_property_in_lowdisc_loader_is_refused_by_name(which):
     """A None property: Mitsuba's parser node raises a TypeError naming no property (and
     mi.load_dict crashes the process); lowdisc's scene loader names the property."""
     from lowdisc.mitsuba_plugins.scenes import load_scene
+    name = "blue_noise" if which == "sampler_props" else "mis"
     with pytest.raises(ValueError) as info:
         load_scene("plane_large_triangle", sampler="sobol", spp=4, width=8, height=8,
-                   **{which: {"blue_noise": None} if which == "sampler_props"
-                      else {"mis": None}})
+                   **{which: {name: None}})
     message = str(info.value)
-    assert ("'blue_noise'" in message or "'mis'" in message) and "None" in message
+    assert f"'{name}'" in message and "None" in message, message
 
 
 # --- zone plate precision ------------------------------------------------------------------
