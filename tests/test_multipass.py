@@ -86,6 +86,67 @@ def test_binding_leaves_other_samplers_alone_and_checks_its_argument():
     with pytest.raises(TypeError, match="bind_film takes a Mitsuba film"):
         sampler.bind_film("film")
     sampler.bind_film(None)                                # unbinding is allowed
+    with pytest.raises(TypeError, match="integrator must be a Mitsuba integrator"):
+        sampler.bind_film(cornell("sobol", 4).sensors()[0].film(), "path")
+
+
+# -- the adjoint integrators (ptracer): a pass covers the whole film ----------------
+
+FILMS = {
+    # a crop: path's passes cover the crop, ptracer's the whole 16x16 film
+    "crop": {"width": 16, "height": 16, "crop_width": 8, "crop_height": 8,
+             "crop_offset_x": 4, "crop_offset_y": 4, "rfilter": {"type": "box"}},
+    # a sampled border: path's passes cover 16x12 pixels, ptracer's 12x8; 12x8 x 16 spp
+    # is also 16x12 x 8: read as path's, it would look like two passes of 8
+    "border": {"width": 12, "height": 8, "sample_border": True,
+               "rfilter": {"type": "gaussian"}},
+}
+
+
+def ptracer_scene(kind: str, film: str, spp: int = 16, samples_per_pass=None, **props):
+    scene = mi.cornell_box()
+    scene["sensor"]["film"].update(FILMS[film])
+    scene["sensor"]["sampler"] = {"type": kind, "sample_count": spp, **props}
+    scene["integrator"] = {"type": "ptracer", "max_depth": 3}
+    if samples_per_pass:
+        scene["integrator"]["samples_per_pass"] = samples_per_pass
+    return mi.load_dict(scene)
+
+
+@pytest.mark.parametrize("film", sorted(FILMS))
+@pytest.mark.parametrize("kind, props", [("sobol", {}), ("lattice", {}),
+                                         ("lattice", {"scramble": "none"})])
+def test_a_bound_sampler_renders_ptracer_as_an_unbound_one(kind, props, film):
+    """ptracer's one pass is film.size() x spp samples: bound (by lowdisc.bind_film, which
+    passes the scene's integrator, or without the integrator) the sampler must read it
+    as one pass, as unbound, not refuse it (crop) or take it for two passes of 8 and
+    sample half of each point set (border)."""
+    unbound = image(ptracer_scene(kind, film, **props))
+    assert np.isfinite(unbound).all() and unbound.max() > 0
+    tol = 1e-5 * unbound.max()      # ptracer splats atomically: sums in any order
+    scene = ptracer_scene(kind, film, **props)
+    assert lowdisc.bind_film(scene) == 1
+    assert np.abs(image(scene) - unbound).max() <= tol, (kind, film)
+    scene = ptracer_scene(kind, film, **props)
+    scene.sensors()[0].sampler().bind_film(scene.sensors()[0].film())   # integrator unknown
+    assert np.abs(image(scene) - unbound).max() <= tol, (kind, film)
+    if props.get("scramble") != "none":   # and not by accident: other samples differ
+        assert np.abs(image(ptracer_scene(kind, film, **props), seed=6) - unbound).max() \
+            > 1e-3 * unbound.max()
+
+
+@pytest.mark.parametrize("film", sorted(FILMS))
+def test_a_bound_sampler_renders_ptracers_passes_as_one_pass(film):
+    """ptracer in four passes of 4 gives every lane group the same 16 samples as one pass:
+    the splats add up to the same image up to float rounding; unbound it refuses."""
+    one = image(ptracer_scene("sobol", film))
+    scene = ptracer_scene("sobol", film, samples_per_pass=4)
+    assert lowdisc.bind_film(scene) == 1
+    four = image(scene)
+    assert np.abs(four - one).max() <= 1e-5 * one.max(), film
+    with pytest.raises(RuntimeError) as err:
+        image(ptracer_scene("sobol", film, samples_per_pass=4))
+    assert "lowdisc.bind_film(scene)" in chain(err.value)
 
 
 def mitsuba_passes(pixels: int, spp: int, limit: int = 0xFFFFFFFF) -> int:

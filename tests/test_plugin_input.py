@@ -177,6 +177,31 @@ def test_lattice_generator_errors_name_the_sampler():
     assert_names(message, "lattice sampler: generator must be coprime with N = 30")
 
 
+def test_set_sample_count_refusals_name_the_sampler_and_the_bound():
+    """set_sample_count (mi.render(spp=...) calls it) refuses as loading does: with the
+    sampler's name, and up front rather than inside the render's trace."""
+    lat = mi.load_dict({"type": "lattice", "sample_count": 16, "generator": 3})
+    with pytest.raises(ValueError) as err:
+        lat.set_sample_count(9)
+    assert_names(str(err.value), "lattice sampler: generator must be coprime with N = 9")
+    with pytest.raises(ValueError) as err:            # Mitsuba's count is a uint32_t
+        mi.load_dict({"type": "sobol"}).set_sample_count(2 ** 32)
+    assert_names(str(err.value), "sobol sampler: sample_count must be an integer in "
+                 "1..4294967295")
+    capped = mi.load_dict({"type": "sobol", "sample_count": 16, "max_sample_count": 32})
+    with pytest.raises(ValueError) as err:
+        capped.set_sample_count(64)
+    assert_names(str(err.value), "sobol sampler: sample_count 64", "max_sample_count = 32")
+    capped.set_sample_count(32)                       # up to the cap is fine
+    assert capped.sample_count() == 32
+
+
+def test_a_table_the_family_cannot_build_names_the_sampler():
+    message = load_error({"type": "halton", "table": True})
+    assert_names(message, "halton sampler: a halton look-up table supports scramble "
+                 "'none' only")
+
+
 # --- gfsr delay ----------------------------------------------------------------------
 
 def test_delay_beyond_the_period_is_refused_with_the_bound():

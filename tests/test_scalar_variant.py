@@ -42,3 +42,78 @@ def test_scalar_multipass_is_refused():
         render("scalar_rgb", "lattice", 0, type="path", max_depth=1, samples_per_pass=4)
     chain = exception_messages(info.value)
     assert any("several passes" in c for c in chain), chain
+
+
+# -- driven as Mitsuba's scalar ptracer drives it: one seed, then many samples ----------
+
+def first_pairs(kind: str, groups: int, spp: int = 16, pair: int = 0, **props):
+    """Pair 0 (or 1) of ``groups * spp`` samples after one seed, as the scalar ptracer
+    draws them (seed once per range, advance() after every sample), one array per
+    group."""
+    use_variant("scalar_rgb")
+    import lowdisc
+    lowdisc.register()
+    s = mi.load_dict({"type": kind, "sample_count": spp, **props})
+    s.seed(7)
+    out = []
+    for _ in range(groups * spp):
+        p = [s.next_2d(), s.next_2d()][pair]
+        out.append((p.x, p.y))
+        s.advance()
+    return np.array(out).reshape(groups, spp, 2)
+
+
+@pytest.mark.parametrize("kind", ["sobol", "hammersley", "lattice", "halton", "gfsr"])
+def test_samples_past_the_count_are_fresh_point_sets(kind):
+    """Past sample_count the sampler goes on with the same point set under a fresh
+    randomisation (it repeated its samples, sobol and halton, or failed, the point
+    sets): every group of spp samples is as stratified as a pixel's, none repeats."""
+    from lowdisc.metrics import nets
+    for pair in (0, 1):
+        flat = first_pairs(kind, 4, pair=pair).reshape(-1, 2)
+        assert ((flat >= 0) & (flat < 1)).all()
+        assert len({tuple(p) for p in flat}) == len(flat), (kind, pair)   # no repeats
+    for g in first_pairs(kind, 4):
+        if kind in ("sobol", "hammersley"):
+            assert nets.is_net(g, 4), kind                          # (0, 4, 2)-nets
+        elif kind == "lattice":
+            assert nets.is_n_rooks(g), kind
+
+
+def test_scramble_none_refuses_samples_past_its_count():
+    with pytest.raises(RuntimeError, match="scramble='none' has no second randomisation"):
+        first_pairs("lattice", 2, scramble="none")
+    assert first_pairs("lattice", 1, scramble="none").shape == (1, 16, 2)
+
+
+def test_a_refused_seed_leaves_the_sampler_usable():
+    use_variant("scalar_rgb")
+    import lowdisc
+    lowdisc.register()
+    s = mi.load_dict({"type": "sobol", "sample_count": 4})
+    s.seed(0)
+    s.next_2d()
+    s.advance()
+    with pytest.raises(RuntimeError, match="after 1 of the pixel's 4 samples"):
+        s.seed(1)
+    with pytest.raises(RuntimeError, match="seed\\(\\) must be called"):
+        s.next_2d()                       # nothing of the abandoned pixel goes on
+    s.seed(2)                             # ... and the next seed starts afresh
+    fresh = mi.load_dict({"type": "sobol", "sample_count": 4})
+    fresh.seed(2)
+    assert tuple(s.next_2d()) == tuple(fresh.next_2d())
+
+
+@pytest.mark.parametrize("kind", ["lattice", "hammersley"])
+def test_scalar_ptracer_renders(kind):
+    """Mitsuba's scalar ptracer advances far past sample_count after one seed: the
+    point sets failed there with an index error naming neither sampler nor cause."""
+    use_variant("scalar_rgb")
+    import lowdisc
+    lowdisc.register()
+    scene = mi.cornell_box()
+    scene["sensor"]["film"].update({"width": 8, "height": 8})
+    scene["sensor"]["sampler"] = {"type": kind, "sample_count": 4}
+    scene["integrator"] = {"type": "ptracer", "max_depth": 2}
+    img = np.array(mi.render(mi.load_dict(scene)), dtype=np.float64)
+    assert np.isfinite(img).all() and img.mean() > 0

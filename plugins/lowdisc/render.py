@@ -53,7 +53,7 @@ def _lowdisc_sampler(scene, sensor_index=0):
         raise TypeError(f"this needs a lowdisc sampler (sobol, gfsr, lattice, hammersley, "
                         f"halton); the scene's sampler is {type(sampler).__name__}")
     if sampler.needs_film():
-        sampler.bind_film(sensor.film())
+        sampler.bind_film(sensor.film(), scene.integrator())
     return sampler
 
 
@@ -71,14 +71,15 @@ def _film_pixels(sensor) -> int:
 
 
 def bind_film(scene) -> int:
-    """Bind each sensor's lowdisc sampler to the sensor's film (``bind_film`` of the
-    sampler), so that Mitsuba's multi-pass renders come out right; returns how many
-    samplers were bound (samplers of other plugins are left alone)."""
+    """Bind each sensor's lowdisc sampler to the sensor's film and the scene's integrator
+    (``bind_film`` of the sampler: the integrator says which pixels a pass covers), so
+    that Mitsuba's multi-pass renders come out right; returns how many samplers were
+    bound (samplers of other plugins are left alone)."""
     bound = 0
     for sensor in scene.sensors():
         sampler = sensor.sampler()
         if hasattr(sampler, "bind_film"):
-            sampler.bind_film(sensor.film())
+            sampler.bind_film(sensor.film(), scene.integrator())
             bound += 1
     return bound
 
@@ -190,8 +191,8 @@ def render_progressive(scene, *, start_spp: int = 8, max_spp: int = 256,
         # The loop lays out its own lanes (seed_lanes); fix the sequence length up front so
         # that every round continues the same randomised sequences.
         sampler.sample_offset = 0
-        sampler.set_sample_count(max_spp // replicates)
         sampler.set_max_sample_count(max_spp // replicates)
+        sampler.set_sample_count(max_spp // replicates)
 
         sums = np.zeros((replicates, pixels, channels))
         counts = np.zeros(pixels, dtype=np.int64)          # per replicate

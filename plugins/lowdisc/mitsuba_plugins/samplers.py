@@ -23,7 +23,16 @@ How Mitsuba calls a sampler (measured on 3.9.1; Mitsuba's src/render/integrator.
   sampler's ``sample_offset`` forward instead.
 - Scalar variants: the sampler is forked per thread and ``seed(s)`` per pixel with a seed
   unique to the pixel; ``advance()`` after every sample moves to the next index j. A
-  pixel re-seeded after only part of its samples (multi-pass scalar rendering) raises.
+  pixel re-seeded after only part of its samples (multi-pass scalar rendering) raises
+  (once: the next seed starts afresh). The scalar particle tracer (``ptracer``) seeds a
+  clone once per range of many samples and advances through them all: past each
+  ``sample_count`` samples the sampler goes on with the same point set under a fresh
+  randomisation (keyed by the group's number), so each group is as stratified as a
+  pixel's samples; ``scramble="none"`` has none and refuses the next sample.
+- Adjoint integrators (``ptracer``) in JIT variants: one pass is ``film.size()`` x spp
+  lanes with no pixel of their own (the lanes' paths start on lights); lanes are grouped
+  by spp all the same, and ``bind_film`` tells the sampler to count the whole film's
+  pixels, not the crop's and border's, when it derives the per-pass count.
 
 Every call to ``next_1d``/``next_2d`` consumes one dimension *pair*; ``next_1d`` returns
 the first coordinate of its pair. Pair 0 is therefore the position in the pixel (Mitsuba's
@@ -61,6 +70,10 @@ def __getattr__(attr: str):
 def count_limit(name: str) -> int:
     """The largest sample_count / max_sample_count sampler ``name`` accepts."""
     return sequences.record(name).count_limit
+
+
+# Mitsuba's samplers keep their sample count in a uint32_t
+MITSUBA_MAX_COUNT = 0xFFFFFFFF
 
 
 def _power_text(n: int) -> str:
@@ -109,6 +122,20 @@ BLUE_NOISE_UNRANDOMISED_TILES = (
     "(2 x Morton levels + {bits} index bits <= 32): unrandomised, every tile would repeat "
     "the first one's samples. Use a scramble (owen, the default), or fewer pixels or "
     "samples.")
+
+
+SCALAR_RESEED_NOTE = (
+    " (In a scalar variant: seed() came after {done} of the pixel's {spp} samples. A "
+    "script that drives the sampler itself should draw all {spp}, with advance() after "
+    "each, before seeding again, or seed a fork(); the sampler stays usable, and the "
+    "next seed() starts afresh.)")
+
+SCALAR_SPENT_MESSAGE = (
+    "{label}: all {spp} samples of this seed are drawn, and scramble='none' has no "
+    "second randomisation to go on with (Mitsuba's scalar ptracer seeds once per range "
+    "of many samples). Use a scramble (the randomised samplers go on with a freshly "
+    "randomised point set for every further {spp} samples), a JIT variant, or seed() "
+    "again.")
 
 
 def blue_noise_key(seed, base_seed, tile):
@@ -182,7 +209,10 @@ def _read_properties(family: sequences.Family, props) -> dict:
         except ValueError as err:
             raise ValueError(f"{name} sampler: {err}") from None
     if table and family.own_table is None:
-        family.impl.base_table_length(int(count), scramble, None, 1, **params)  # validates
+        try:                                                                  # validates
+            family.impl.base_table_length(int(count), scramble, None, 1, **params)
+        except ValueError as err:
+            raise ValueError(f"{name} sampler: {err}") from None
     return {"sample_count": int(count), "scramble": scramble, "base_seed": int(seed),
             "params": params, "max_sample_count": int(max_count), "table": bool(table),
             "table_max_mb": float(table_max_mb)}
@@ -217,7 +247,11 @@ class LowdiscSampler:
         self._pixels = 1
         self._static_dim = None
         self._film = None          # bind_film: the film whose pixels the wavefront covers
+        self._film_adjoint = None  # bind_film: whether an adjoint integrator renders it
         self._per_pass = None      # samples per pixel in each of Mitsuba's passes
+        self._advances = 0         # scalar: advance() calls since the last seed()
+        self._seed_word = 0        # scalar: the last seed
+        self._spent = False        # scalar, scramble="none": the seed's samples are drawn
         self._zorder = None        # blue_noise: per lane, the pixel's Morton code in its tile
         self._zlevels = 0          # blue_noise: the Morton levels of a tile
         self._zorder_error = None  # blue_noise: why the last seed could not lay pixels out
@@ -284,9 +318,18 @@ class LowdiscSampler:
             return self._mitsuba_base.set_sample_count(self, spp)
         family = self.family
         limit = family.count_limit
+        what = _power_text(limit)
+        if limit > MITSUBA_MAX_COUNT:
+            limit, what = MITSUBA_MAX_COUNT, " (Mitsuba keeps the sample count in 32 bits)"
         spp = validation.check_int(spp, f"{self._label()}: sample_count", 1, limit,
-                                what=_power_text(limit))
-        count = family.impl.check_count(spp, **self.config["params"])
+                                   what=what)
+        count = self._checked_count(spp)
+        top = self.config["max_sample_count"]
+        if top and self.sample_offset + count > top:
+            raise ValueError(
+                f"{self._label()}: sample_count {count} (from sample_offset "
+                f"{self.sample_offset}) exceeds max_sample_count = {top}: at most "
+                f"{top - self.sample_offset}, or raise max_sample_count first")
         if count != spp:
             mi.Log(mi.LogLevel.Warn, f"{self._label()}: sample count {spp} is not "
                    f"supported, rounding to {count}")
@@ -309,8 +352,19 @@ class LowdiscSampler:
         count = validation.check_int(count, f"{self._label()}: max_sample_count", 0, limit,
                                   what=_power_text(limit))
         if count:
-            self.family.impl.check_count(int(count), **self.config["params"])
+            self._checked_count(int(count))
         self.config["max_sample_count"] = int(count)
+
+    def _checked_count(self, count: int) -> int:
+        """The family's count for ``count`` samples (``check_count``), its refusal
+        prefixed with the sampler's label (a count can be refused by a parameter, e.g.
+        a lattice generator that is not coprime with it)."""
+        try:
+            return self.family.impl.check_count(count, **self.config["params"])
+        except ValueError as err:
+            if str(err).startswith(self._label()):
+                raise
+            raise ValueError(f"{self._label()}: {err}") from None
 
     def set_sample_offset(self, offset: int) -> None:
         """Start every pixel at sample index ``offset`` (passes, progressive rendering)."""
@@ -331,23 +385,37 @@ class LowdiscSampler:
             return self.config["max_sample_count"]
         return self.sample_count()
 
-    def bind_film(self, film) -> None:
+    def bind_film(self, film, integrator=None) -> None:
         """Tell the sampler which film its sensor renders (``lowdisc.bind_film(scene)``
-        does it for every sensor of a scene). Mitsuba's ``seed(seed, wavefront_size)``
-        gives ``pixels * spp_per_pass``; knowing the film's pixels (read at every seed,
-        so a resized film is seen), the sampler derives Mitsuba's per-pass count and
-        renders multi-pass images (``samples_per_pass``, or wavefronts over 2^32
-        samples, which Mitsuba splits by itself) correctly instead of refusing them.
-        ``None`` unbinds."""
+        does it for every sensor of a scene, with the scene's integrator). Mitsuba's
+        ``seed(seed, wavefront_size)`` gives ``pixels * spp_per_pass``; knowing the
+        film's pixels (read at every seed, so a resized film is seen), the sampler
+        derives Mitsuba's per-pass count and renders multi-pass images
+        (``samples_per_pass``, or wavefronts over 2^32 samples, which Mitsuba splits by
+        itself) correctly instead of refusing them. ``None`` unbinds.
+
+        What "pixels" means depends on the integrator: a sampling integrator (``path``,
+        ``direct``, ...) covers the film's crop plus the filter's border where the film
+        samples it; an adjoint one (``ptracer``) covers the whole film
+        (``film.size()``), whatever the crop. ``integrator`` (the one that will render)
+        says which; without it both are tried, a one-pass reading first (where a
+        reading is wrong, the passes' ``advance()`` then refuses loudly instead of a
+        pass sampling only part of each point set)."""
         if film is not None and not hasattr(film, "crop_size"):
             raise TypeError(f"{self._label()}: bind_film takes a Mitsuba film (or None), "
                             f"got {type(film).__name__}")
+        if integrator is not None and not isinstance(integrator, mi.Integrator):
+            raise TypeError(f"{self._label()}: bind_film's integrator must be a Mitsuba "
+                            f"integrator (or None), got {type(integrator).__name__}")
         self._film = film
+        self._film_adjoint = (None if integrator is None
+                              else isinstance(integrator, mi.AdjointIntegrator))
 
     def _film_size(self, border: bool = True) -> tuple[int, int] | None:
-        """(width, height) of the pixels a pass of the bound film covers: its crop, plus
-        the filter's border on each side where the film samples it (``border``), as
-        Mitsuba lays out its wavefront; None when no film is bound."""
+        """(width, height) of the pixels a pass of a sampling integrator covers on the
+        bound film: its crop, plus the filter's border on each side where the film
+        samples it (``border``), as Mitsuba lays out its wavefront; None when no film is
+        bound."""
         film = self._film
         if film is None:
             return None
@@ -357,9 +425,18 @@ class LowdiscSampler:
             w, h = w + 2 * b, h + 2 * b
         return w, h
 
-    def _film_pixels(self) -> int | None:
-        size = self._film_size()
-        return None if size is None else size[0] * size[1]
+    def _pass_sizes(self) -> list[tuple[int, int]]:
+        """The (width, height) a pass may cover on the bound film, the likelier first:
+        the sampling integrators' (crop + border) and the adjoint ones' (the whole film,
+        ``film.size()``), only the bound integrator's where it is known, followed by the
+        other's (``mi.render(scene, integrator=...)`` may render with another)."""
+        if self._film is None:
+            return []
+        sampling = self._film_size()
+        adjoint = tuple(int(v) for v in self._film.size())
+        order = [adjoint, sampling] if self._film_adjoint else \
+            [sampling, adjoint]
+        return list(dict.fromkeys(order))
 
     def _lay_out_zorder(self, pixel, seed, pixels: int, size: int | None = None,
                         spp: int = 0) -> None:
@@ -371,17 +448,17 @@ class LowdiscSampler:
         ``size`` (lanes) and ``spp`` (per pixel) are checked to be one pass over the film
         where given (Mitsuba's layout); ``seed_lanes`` gives the pixels explicitly."""
         self._zorder = None
-        film_size = self._film_size()
-        if film_size is None:
+        sizes = self._pass_sizes()
+        if not sizes:
             self._zorder_error = BLUE_NOISE_UNBOUND.format(name=self.family.name)
             return
-        # Mitsuba's passes cover crop + border; lowdisc.render's progressive loop
-        # (seed_lanes) numbers the crop's pixels alone
-        for w, h in (film_size, self._film_size(border=False)):
+        # Mitsuba's passes cover crop + border (ptracer: the whole film); lowdisc.render's
+        # progressive loop (seed_lanes) numbers the crop's pixels alone
+        for w, h in dict.fromkeys(sizes + [self._film_size(border=False)]):
             if pixels == w * h and (size is None or size == pixels * spp):
                 break
         else:
-            w, h = film_size
+            w, h = sizes[0]
             self._zorder_error = BLUE_NOISE_NOT_A_PASS.format(
                 name=self.family.name, size=size if size is not None else f"{pixels} pixels'",
                 width=w, height=h, spp=spp or "?")
@@ -410,18 +487,29 @@ class LowdiscSampler:
 
     def _samples_per_pass(self, size: int, spp: int) -> int:
         """Samples of each pixel in this wavefront: ``spp`` (one pass) unless the bound
-        film says Mitsuba renders fewer per pass."""
-        pixels = self._film_pixels()
+        film says Mitsuba renders fewer per pass (``_pass_sizes``: where the integrator
+        is known, its own reading first; else any one-pass reading first)."""
+        counts = [w * h for w, h in self._pass_sizes()]
+        known = self._film_adjoint is not None
+        order = ([(counts[0], True), (counts[0], False)] + [(p, True) for p in counts[1:]]
+                 if known else [(p, True) for p in counts] + [(p, False) for p in counts])
+        for pixels, one_pass in order:
+            if one_pass and size == pixels * spp:
+                return spp
+            if not one_pass and size % pixels == 0 and size // pixels < spp \
+                    and spp % (size // pixels) == 0:
+                return size // pixels
         # not a pass over the film (mi.render re-seeds a 1-lane wavefront when done)
-        if pixels is None or size == pixels * spp or size % pixels:
+        dividing = [p for p in counts if size % p == 0]
+        if not dividing:
             return spp
-        per = size // pixels
-        if per > spp or spp % per:
-            raise RuntimeError(
-                f"{self._label()}: Mitsuba renders {per} samples per pixel per pass, which "
-                f"does not divide the sample count {spp}: the passes would not cover the "
-                "pixel's point set; choose a sample count that samples_per_pass divides")
-        return per
+        per = size // dividing[0]
+        raise RuntimeError(
+            f"{self._label()}: a wavefront of {size} samples over the film's "
+            f"{dividing[0]} pixels is {per} samples per pixel in this pass, which does not "
+            f"divide the sample count {spp} (Mitsuba's samples_per_pass, or its split of "
+            "a wavefront over 2^32 samples): the passes would not cover each pixel's point "
+            "set; choose a sample count that the per-pass count divides")
 
     @contextlib.contextmanager
     def restored_counts(self):
@@ -488,17 +576,24 @@ class LowdiscSampler:
             # A pixel re-seeded after only some of its samples means Mitsuba is
             # rendering in passes: each pass would restart the pixel's sequence (a
             # point set would sample only a strip of the pixel). Refuse, as in JIT.
-            done = getattr(self, "_advances", 0)
-            if 0 < done < self.sample_count():
-                raise RuntimeError(MULTIPASS_MESSAGE.format(name=self.family.name))
+            done = self._advances
+            # the refused seed still restarts the count, so the sampler stays usable:
+            # the next seed() starts afresh
             self._advances = 0
+            if 0 < done < self.sample_count():
+                self._pixel_key = None   # no sample of the abandoned pixel goes on
+                raise RuntimeError(MULTIPASS_MESSAGE.format(name=self.family.name) +
+                                   SCALAR_RESEED_NOTE.format(done=done,
+                                                             spp=self.sample_count()))
             # Scalar variants seed each pixel with a number unique to it: it serves as
             # the pixel's number (the block of the global sequence in unrandomised mode).
+            self._seed_word = int(seed)
             self._pixel = hashing.word(int(seed))
             self._pixels = 1
             self._pixel_key = hashing.hash_words(int(seed), base)
             self._index = hashing.word(self.sample_offset)
             self._dim = 0
+            self._spent = False
 
     def advance(self):
         if self._jit:
@@ -515,7 +610,20 @@ class LowdiscSampler:
         # that advance() from Python moves on one sample, not two)
         self._index = self._index + 1
         self._dim = 0
-        self._advances = getattr(self, "_advances", 0) + 1
+        self._advances += 1
+        spp = self.sample_count()
+        if self._advances % spp == 0 and self._pixel_key is not None:
+            # All of the seed's samples are drawn (path calls this after a pixel's last
+            # sample). Mitsuba's scalar particle tracer (ptracer) seeds once per range
+            # of many samples and advances through all of them: each further group of
+            # spp samples is the same point set under a fresh randomisation, keyed by
+            # the group's number, so every group is as well stratified as a pixel's
+            # samples, and none repeats another. scramble="none" has no second
+            # randomisation: the next sample drawn refuses (_pair).
+            self._pixel_key = hashing.hash_words(self._seed_word, self.config["base_seed"],
+                                                 self._advances // spp)
+            self._index = hashing.word(self.sample_offset)
+            self._spent = self.scramble == "none"
 
     # -- look-up tables (the paper's section 5.2) -------------------------------
     def _base(self):
@@ -569,6 +677,9 @@ class LowdiscSampler:
     def _pair(self):
         if self._pixel_key is None:
             raise RuntimeError(f"{self._label()}: seed() must be called before sampling")
+        if not self._jit and self._spent:
+            raise RuntimeError(SCALAR_SPENT_MESSAGE.format(label=self._label(),
+                                                           spp=self.sample_count()))
         zorder_args = {}
         if self.blue_noise:
             if self._zorder is None:
@@ -612,7 +723,7 @@ class LowdiscSampler:
         other = type(self)(config=self.config)
         other.set_sample_count(self.sample_count())
         other.sample_offset = self.sample_offset
-        other._film = self._film
+        other._film, other._film_adjoint = self._film, self._film_adjoint
         return other
 
     def clone(self):
@@ -630,6 +741,8 @@ class LowdiscSampler:
             other._zorder = None if self._zorder is None else type(self._zorder)(self._zorder)
             other._zlevels = self._zlevels
             other._zorder_error = self._zorder_error
+            other._advances, other._seed_word = self._advances, self._seed_word
+            other._spent = self._spent
         return other
 
     def to_string(self):

@@ -99,7 +99,7 @@ def bind_films_needed(scene) -> int:
     for sensor in scene.sensors():
         sampler = sensor.sampler()
         if getattr(sampler, "needs_film", lambda: False)():
-            sampler.bind_film(sensor.film())
+            sampler.bind_film(sensor.film(), scene.integrator())
             bound += 1
     return bound
 
