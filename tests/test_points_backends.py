@@ -98,14 +98,18 @@ def test_different_seeds_differ_on_the_kernel(kernels):
 
 def test_auto_picks_the_kernel_and_env_overrides(kernels, monkeypatch):
     monkeypatch.delenv(backends.ENV_VAR, raising=False)
-    big = backends.AUTO_MIN_VALUES // 2          # 2D: exactly the threshold
+    big = backends.AUTO_MIN_POINTS               # exactly the threshold
     sequences.points("halton", big, 2, scramble="owen")
     sequences.points("halton", big, 2, scramble="owen", backend="auto")
     assert len(kernels) == 2
     assert sequences.backend() == backends.jit_kind() in ("llvm", "cuda")
-    # below the threshold auto stays on numpy (a launch would cost more than numpy)
+    # below the threshold auto stays on numpy (a first trace and compile would cost more)
     sequences.points("halton", big - 1, 2, scramble="owen")
-    assert len(kernels) == 2 and sequences.backend(values=2 * big - 2) == "numpy"
+    assert len(kernels) == 2 and sequences.backend(n=big - 1) == "numpy"
+    # ... whatever the dimension: few points in many dimensions are numpy's (a kernel
+    # traces a column per dimension: 64 x 1024 Sobol points took 36 s as one)
+    sequences.points("sobol", 64, 1024)
+    assert len(kernels) == 2
     monkeypatch.setenv(backends.ENV_VAR, "numpy")
     sequences.points("halton", big, 2, scramble="owen")
     assert len(kernels) == 2
@@ -116,7 +120,7 @@ def test_auto_picks_the_kernel_and_env_overrides(kernels, monkeypatch):
 
 def test_numpy_fallback_without_drjit(monkeypatch):
     want = sequences.points("sobol", 100, 2, scramble="owen", seed=3, backend="numpy")
-    big = backends.AUTO_MIN_VALUES
+    big = backends.AUTO_MIN_POINTS
     kernel = (sequences.points("sobol", big, 2, scramble="owen", seed=3, backend="drjit")
               if backends.jit_kind() else None)
     backends._probe.cache_clear()
@@ -143,6 +147,26 @@ def test_numpy_fallback_without_drjit(monkeypatch):
 def test_bad_backend_is_refused(bad):
     with pytest.raises(ValueError, match=r"backend must be one of 'auto', 'numpy', 'drjit'"):
         sequences.points("sobol", 4, 2, backend=bad)
+
+
+@pytest.mark.parametrize("name", sequences.NAMES)
+@pytest.mark.parametrize("seed", [1.5, 2.0, None, "a", True])
+def test_a_seed_that_is_not_an_integer_is_refused_on_every_backend(name, seed):
+    """sobol, gfsr and lattice failed deep in numpy (TypeError on >>) on the host form
+    and truncated 1.5 to 1 in the kernel form; every family now refuses by name."""
+    for backend in ("numpy", "drjit", "auto"):
+        with pytest.raises(ValueError, match="seed must be an integer"):
+            sequences.points(name, 8, 2, seed=seed, backend=backend)
+
+
+@pytest.mark.parametrize("name", sequences.NAMES)
+def test_zero_points_are_an_empty_array_for_every_family(name):
+    """As scipy.stats.qmc's random(0): shape (0, dim) (sobol, lattice and jittered
+    refused 0 with a bound of 1..., the others returned it); options still checked."""
+    got = sequences.points(name, 0, 3)
+    assert got.shape == (0, 3) and got.dtype == np.float64
+    with pytest.raises(ValueError, match="scramble"):
+        sequences.points(name, 0, 2, scramble="bogus")
 
 
 def test_bad_environment_is_refused(monkeypatch):

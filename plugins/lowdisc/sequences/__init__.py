@@ -65,30 +65,42 @@ def points(name: str, n: int, dim: int = 2, scramble: str = "none", seed: int = 
            backend: str | None = None, **options) -> np.ndarray:
     """The first ``n`` points of sequence ``name`` in ``dim`` dimensions.
 
-    Returns float64, shape (n, dim), every value in [0, 1). ``scramble`` is the family's
-    randomisation (``"none"`` is the plain construction; see each module for the others);
-    ``seed`` keys the randomisation. Extra ``options`` go to the family (e.g.
+    Returns float64, shape (n, dim), every value in [0, 1) (n = 0: an empty (0, dim)
+    array). ``scramble`` is the family's randomisation (``"none"`` is the plain
+    construction; see each module for the others); ``seed`` (an integer, used modulo
+    2^32) keys the randomisation. Extra ``options`` go to the family (e.g.
     ``generator=`` for ``lattice``, ``trinomial=`` for ``gfsr``).
 
-    ``backend``: ``"auto"`` (a Dr.Jit kernel where Dr.Jit works and n x dim is at least
-    ``backends.AUTO_MIN_VALUES``, else numpy), ``"numpy"`` or ``"drjit"``; None reads
+    ``backend``: ``"auto"`` (a Dr.Jit kernel where Dr.Jit works and n is at least
+    ``backends.AUTO_MIN_POINTS``, else numpy), ``"numpy"`` or ``"drjit"``; None reads
     ``$LOWDISC_POINTS_BACKEND`` (default ``"auto"``). Every
     backend gives the same array bit for bit (``backends`` says how). A family whose
     record has ``host_points`` computes that part on the host whatever the backend (the
     record says why: gfsr's recurrence).
     """
-    from ..validation import check_int
+    from ..validation import check_int, is_int
     backends.check_backend(backend)
     n, dim = check_int(n, "n", 0), check_int(dim, "dim", 1)
-    kind = backends.resolve(backend, n * dim)
+    # one check for every family and backend (a float seed failed deep in numpy on some,
+    # and was truncated by the kernel form)
+    if not is_int(seed):
+        raise ValueError(f"seed must be an integer (used modulo 2^32), got {seed!r}")
+    kind = backends.resolve(backend, n)
     rec = families.get(name)
+    if n == 0:
+        # an empty (0, dim) array, as scipy.stats.qmc's random(0), from every family
+        # (some refuse a set of 0 points); the other arguments are checked all the same
+        import warnings
+        with warnings.catch_warnings():   # e.g. lattice's warning about a 1-point set
+            warnings.simplefilter("ignore")
+            return rec.impl.points(1, dim, scramble, seed, **options)[:0]
     if kind == "numpy" or not rec.kernel_points:
         return rec.impl.points(n, dim, scramble, seed, **options)
     count, columns = rec.impl.point_columns(n, dim, scramble, seed, **options)
     return backends.kernel_points(columns, count, dim, seed, kind)
 
 
-def backend(requested: str | None = None, values: int | None = None) -> str:
-    """Where ``points(..., backend=requested)`` of ``values`` values (n x dim; None: a
-    large request) runs now: "numpy", "llvm" or "cuda"."""
-    return backends.resolve(requested, values)
+def backend(requested: str | None = None, n: int | None = None) -> str:
+    """Where ``points(..., backend=requested)`` of ``n`` points (None: a large request)
+    runs now: "numpy", "llvm" or "cuda"."""
+    return backends.resolve(requested, n)

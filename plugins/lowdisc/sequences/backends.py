@@ -20,9 +20,13 @@ else ``"auto"``):
   on LLVM (CUDA if LLVM is missing); an error when neither works.
 - ``"auto"``: ``"drjit"`` when ``drjit`` imports, one of its JIT backends works (LLVM at
   the version lowdisc requires, ``variants.MIN_LLVM``, or CUDA) and the request has at
-  least ``AUTO_MIN_VALUES`` values (n x dim), else ``"numpy"``. Small sets stay on numpy
-  because there a kernel launch (about 0.3 ms) or a first compilation (0.1-1 s; lattice,
-  Hammersley and jittered compile per n) costs more than numpy's whole computation; the
+  least ``AUTO_MIN_POINTS`` points (n, whatever dim), else ``"numpy"``. The first call of
+  a kernel traces and compiles one column per dimension (25-60 ms each on the 2-core VM;
+  lattice, Hammersley and jittered compile per n), which numpy's whole computation of a
+  column undercuts up to about 2^20 points (measured over sobol, halton, lattice and
+  gfsr at 2-32 dimensions, first calls); a threshold on n x dim sent 64 x 1024 Sobol
+  points to a 36 s kernel that numpy computes in 0.05 s. Repeated calls of the same
+  shape reuse the compiled kernel (``backend="drjit"`` then pays at any size); the
   results are the same either way.
 
 Nothing here imports drjit before a kernel is asked for, and nothing sets a Mitsuba
@@ -47,7 +51,7 @@ import numpy as np
 BACKENDS = ("auto", "numpy", "drjit")
 ENV_VAR = "LOWDISC_POINTS_BACKEND"
 KERNEL_VALUES = 1 << 25   # values per kernel: 256 MiB of float64 on the device
-AUTO_MIN_VALUES = 1 << 16  # below, "auto" stays on numpy (bench_points: break-even ~2^14)
+AUTO_MIN_POINTS = 1 << 20  # below, "auto" stays on numpy (first call: trace + compile)
 
 
 def check_backend(backend) -> str:
@@ -103,13 +107,13 @@ def jit_kind() -> str | None:
     return next((kind for kind in order if _probe(kind)), None)
 
 
-def resolve(backend=None, values: int | None = None) -> str:
-    """The backend ``points`` uses for ``backend`` and a request of ``values`` values
-    (n x dim; None: a large one): "numpy", "llvm" or "cuda"."""
+def resolve(backend=None, n: int | None = None) -> str:
+    """The backend ``points`` uses for ``backend`` and a request of ``n`` points (None:
+    a large one): "numpy", "llvm" or "cuda"."""
     backend = check_backend(backend)
     if backend == "numpy":
         return "numpy"
-    if backend == "auto" and values is not None and values < AUTO_MIN_VALUES:
+    if backend == "auto" and n is not None and n < AUTO_MIN_POINTS:
         return "numpy"
     kind = jit_kind()
     if kind is None:
