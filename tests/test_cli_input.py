@@ -140,6 +140,40 @@ def test_without_parts_a_part_left_with_nothing_is_left_out_with_a_note(tmp_path
     assert "adaptive part" in notes[0] and "tables part" in notes[1]
 
 
+def test_seeds_reach_the_scenes_part(tmp_path, capsys, study):
+    config, err = accepted(["--parts", "scenes", "--seeds", "3"], tmp_path, capsys, study)
+    assert config.scene_seeds == 3 and "note" not in err
+
+
+def test_one_seed_leaves_the_scenes_part_out_unless_named(tmp_path, capsys, study):
+    """Its bias test needs two seeds: without --parts the part is left out with a note,
+    named it is an error."""
+    config, err = accepted(["--seeds", "1"], tmp_path, capsys, study)
+    assert "scenes" not in config.parts and "patterns" in config.parts
+    assert "leaving out the scenes part" in err and "at least 2 seeds" in err
+    refused(["study", "--parts", "scenes,patterns", "--seeds", "1"], tmp_path / "out2",
+            capsys, "the scenes part needs at least 2 seeds")
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--workers", "0"], "--workers must be at least 1"),
+    (["--jit-threads", "0"], "--jit-threads must be at least 1"),
+    (["--scheduler", "foo"], "--scheduler takes a Dask scheduler address"),
+])
+def test_cluster_options_are_checked_before_anything_is_written(tmp_path, capsys, study,
+                                                                args, needle):
+    # refused() also checks that the output folder was not created (it was: rows/)
+    refused(["study", "--parts", "patterns", "--size", "8"] + args, tmp_path / "out",
+            capsys, needle)
+    assert not study
+
+
+def test_sequences_refuses_a_bad_points_backend_in_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("LOWDISC_POINTS_BACKEND", "gpu")
+    refused(["sequences", "--n", "4", "--plot-n", "4"], tmp_path / "out", capsys,
+            "$LOWDISC_POINTS_BACKEND must be one of")
+
+
 @pytest.mark.parametrize("args,needle", [
     (["--parts", "tables", "--seeds", "3"], "--seeds applies to"),
     (["--parts", "adaptive", "--repeats", "3"], "--repeats applies to"),

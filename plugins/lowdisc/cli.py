@@ -9,16 +9,18 @@ what it allows, before anything renders or is written; nothing already written i
 An option given must have a value (``--samplers ""`` is an error, not "all"), and a list
 names each value once.
 
-How the study's options reach its parts (patterns, curves, lights, adaptive, tables):
+How the study's options reach its parts (patterns, curves, lights, adaptive, tables,
+scenes):
 
 - ``--size N``: every part's images are N x N: the patterns (patterns, curves, tables),
-  the light scenes and the adaptive renders.
+  the light scenes, the adaptive renders and the path-traced scenes.
 - ``--spp LIST``: every part's sample counts: the patterns' tables, the points of the
   curves, the light renders and the tables' renders; the adaptive part's uniform renders,
   with its adaptive renders capped at the largest. Adaptive rendering doubles 4 replicates
   from 2 spp each, so there every value must be 4 x a power of two, at least 8. References
   keep their own counts (patterns: stratified at 256 spp; the Cornell boxes: independent
-  at 4096 spp, 16384 with --full).
+  at 4096 spp, 16384 with --full; the path-traced scenes: independent renders of 256
+  spp, 1024 with --full).
 - ``--samplers LIST``: patterns, curves and lights render every sampler named; the adaptive
   part (and its Fig. 12) and tables take those named that they can run
   (``SamplerSpec.runs_in``: adaptive needs a randomised sequence that extends, tables a
@@ -26,8 +28,11 @@ How the study's options reach its parts (patterns, curves, lights, adaptive, tab
   sobol-none and independent.
 - ``--scenes LIST``: patterns, curves and tables render the patterns named, lights the
   light scenes named, adaptive those with an exact reference (patterns and planes).
-- ``--seeds N``: patterns, curves, lights, adaptive (tables are timings with fixed seeds).
-- ``--repeats N``: patterns, curves, lights, tables (adaptive times every render once).
+- ``--seeds N``: patterns, curves, lights, adaptive, scenes (tables are timings with
+  fixed seeds). The scenes part needs N >= 2 (its bias test needs a spread): with
+  --seeds 1 it is an error when --parts names it, else it is left out with a note.
+- ``--repeats N``: patterns, curves, lights, tables (adaptive times every render once;
+  the scenes part times each seed's render once, in paired rounds).
 
 Where the jobs run (``lowdisc.study.distributed``): in this process by default;
 ``--workers N`` on a Dask LocalCluster of N processes here; ``--scheduler ADDRESS`` (or
@@ -134,6 +139,10 @@ def cmd_sequences(args) -> int:
     plot_n = _bounded(args.plot_n, "--plot-n", 1, MAX_DISCREPANCY_POINTS,
                       "2^16 points fill a scatter plot")
     seed = _bounded(args.seed, "--seed", 0, 2**32 - 1, "2^32 - 1: seeds are 32-bit words")
+    try:
+        sequences.backends.check_backend(None)      # $LOWDISC_POINTS_BACKEND, if set
+    except ValueError as err:
+        raise UsageError(str(err)) from None
     out = _out_dir(args.out)
     _check_writable_dir(out)
     rows = []
@@ -204,8 +213,8 @@ def cmd_study(args) -> int:
     config = _study_config(args)
     out = _out_dir(args.out) if args.out is not None else Path(f"results/study-{config.name}")
     _check_variant(args.variant)
+    where = _cluster_options(args)     # checked before the store writes anything
     _check_writable(out)
-    where = _cluster_options(args)
     summary = run_study(config, out, variant=args.variant, progress=not args.quiet, **where)
     print(f"lowdisc study ({config.name}): {summary['ran']} jobs run, {summary['skipped']} "
           f"kept from before, {summary['rows']} rows; report: {out / 'report.md'}")
@@ -264,6 +273,7 @@ def _study_config(args):
         config.seeds = tuple(range(_bounded(
             args.seeds, "--seeds", 1, top,
             f"seeds 0..{top - 1} stay clear of the references' seed {top}")))
+        _scene_seeds(config, args)
     if args.size is not None:
         given["--size"] = _bounded(args.size, "--size", 1, MAX_SIZE, "4x the paper's 512")
     for option, value in given.items():
@@ -281,6 +291,21 @@ def _study_config(args):
                              f"--parts {','.join(config.parts)}")
     _check_renders(config)
     return config
+
+
+def _scene_seeds(config, args) -> None:
+    """--seeds for the scenes part (its own field, ``scene_seeds``), which needs two."""
+    if "scenes" not in config.parts:
+        return
+    if args.seeds >= 2:
+        config.scene_seeds = args.seeds
+        return
+    reason = (f"--seeds {args.seeds}: the scenes part needs at least 2 seeds (its bias "
+              "test needs a spread)")
+    if args.parts is not None:
+        raise UsageError(reason + "; give --seeds 2 or more, or leave scenes out of --parts")
+    print(f"lowdisc: note: leaving out the scenes part: {reason}", file=sys.stderr)
+    config.parts = tuple(p for p in config.parts if p != "scenes")
 
 
 def _part_scenes(part: str) -> tuple[str, ...]:
@@ -462,12 +487,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--spp", help="comma-separated samples per pixel of every part; adaptive "
                    "takes 8, 16, 32, ... (default: each part's own)")
     s.add_argument("--seeds", type=int, help="number of seeds per render, 1..977 (patterns, "
-                   "curves, lights, adaptive)")
+                   "curves, lights, adaptive; scenes: 2..977)")
     s.add_argument("--size", type=int, help="image width and height of every part, 1..2048")
     s.add_argument("--repeats", type=int, help="timed renders per configuration, 1..1000 "
                    "(patterns, curves, lights, tables)")
     s.add_argument("--parts", help="comma-separated parts to run "
-                   "(patterns, curves, lights, adaptive, tables; default: all that the "
+                   "(patterns, curves, lights, adaptive, tables, scenes; default: all "
+                   "that the "
                    "options leave something to run)")
     s.add_argument("--scheduler", help="a running Dask scheduler (tcp://host:8786) to send "
                    "the study's timing groups to (default: $LOWDISC_SCHEDULER, else none: "

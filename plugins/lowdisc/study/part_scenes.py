@@ -129,4 +129,5 @@ def _renders(config):
 
 PART = Part("scenes", jobs, report, scenes=_scenes,
             selection=lambda config: (config.scene_scenes, config.scene_samplers),
-            renders=_renders, configure=_configure, samplers_used=_samplers)
+            renders=_renders, options=("--seeds",), configure=_configure,
+            samplers_used=_samplers)
