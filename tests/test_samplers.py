@@ -214,8 +214,10 @@ def test_unknown_property_is_an_error():
 
 def test_set_sample_count_refuses_a_float():
     s = load("sobol", sample_count=16)
+    # (Mitsuba keeps the count in a uint32_t: 2^32 - 1 at most)
     with pytest.raises(ValueError, match=r"sobol sampler: sample_count must be an integer "
-                       r"in 1\.\.4294967296 \(2\^32\), got 4\.0"):
+                       r"in 1\.\.4294967295 \(Mitsuba keeps the sample count in 32 bits\), "
+                       r"got 4\.0"):
         s.set_sample_count(4.0)
 
 
