@@ -255,8 +255,9 @@ def test_l2_star_chunking_does_not_change_the_value():
     ref = l2_star_discrepancy(p)
     for chunk in (1, 7, 96, 97, 1000):
         assert l2_star_discrepancy(p, chunk=chunk) == pytest.approx(ref, rel=1e-12)
-    with pytest.raises(ValueError, match="chunk"):
-        l2_star_discrepancy(p, chunk=0)
+    for bad in (0, 2.0, True):        # refused, not truncated to an integer
+        with pytest.raises(ValueError, match="chunk"):
+            l2_star_discrepancy(p, chunk=bad)
 
 
 def test_l2_star_is_the_root_mean_square_local_discrepancy():
@@ -335,7 +336,8 @@ def test_paper_estimator_counts_exactly():
             assert np.array_equal(_count_below_left(p, a, b), direct)
 
 
-@pytest.mark.parametrize("kwargs", [{"draws": 0}, {"draws": 2.5}, {"draws": -3}])
+@pytest.mark.parametrize("kwargs", [{"draws": 0}, {"draws": 2.5}, {"draws": -3},
+                                    {"draws": 2.0}, {"draws": True}])
 def test_paper_estimator_rejects_bad_draws(kwargs):
     with pytest.raises(ValueError, match="draws"):
         paper_discrepancy(sobol.points(16, 2), **kwargs)

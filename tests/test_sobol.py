@@ -162,3 +162,10 @@ def test_dimension_1_by_the_binomial_transform_equals_the_matrix_loop(backend):
         got = sobol.words(UInt32(i) if backend == "drjit" else i, 1, bits)
         assert np.array_equal(np.array(got, dtype=np.uint32), expected), bits
     assert bits > sobol.PASCAL_FROM_BITS          # the shortcut itself was exercised
+
+
+@pytest.mark.parametrize("bad", ["no", 1, None])
+def test_shuffle_must_be_a_boolean(bad):
+    # any truthy value shuffled before
+    with pytest.raises(ValueError, match="shuffle must be True or False"):
+        sobol.points(4, 1, shuffle=bad)

@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from ..validation import is_int   # 2.0 and True are refused, not truncated
+
 
 def as_unit_points(points, name: str = "points") -> np.ndarray:
     """``points`` as a float64 array of shape (N, d), N >= 1, every value in [0, 1).
@@ -104,7 +106,7 @@ def l2_star_discrepancy(points, chunk: int | None = None) -> float:
     n, d = p.shape
     if chunk is None:
         chunk = max(1, (1 << 20) // n)
-    if int(chunk) != chunk or chunk < 1:
+    if not is_int(chunk) or chunk < 1:
         raise ValueError(f"chunk must be a positive integer, got {chunk!r}")
     chunk = int(chunk)
     single = np.prod(1.0 - p * p, axis=1).sum()
@@ -140,7 +142,7 @@ def paper_discrepancy(points, draws: int = 65536, seed: int = 0) -> float:
     """
     p = as_unit_points(points)
     n, d = p.shape
-    if int(draws) != draws or draws < 1:
+    if not is_int(draws) or draws < 1:
         raise ValueError(f"draws must be a positive integer, got {draws!r}")
     if d > 2:
         raise ValueError(f"paper_discrepancy needs points of dimension 1 or 2, got dimension {d}")

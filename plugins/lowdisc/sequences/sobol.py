@@ -187,6 +187,8 @@ def point_columns(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *
         raise ValueError(f"scramble must be one of {', '.join(SCRAMBLES)}, not {scramble!r}")
     if order not in ("natural", "gray"):
         raise ValueError(f"order must be 'natural' or 'gray', not {order!r}")
+    if not isinstance(shuffle, (bool, np.bool_)):
+        raise ValueError(f"shuffle must be True or False, got {shuffle!r}")
     if not validation.is_int(dim) or not 1 <= dim <= MAX_DIM:
         raise ValueError(f"dim must be an integer in 1..{MAX_DIM}, got {dim!r}")
     n = hashing.check_count(n, "n")
