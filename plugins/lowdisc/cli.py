@@ -467,7 +467,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="lowdisc", description=__doc__.split("\n\n")[0])
+    p = _Parser(prog="lowdisc", description="Low-discrepancy samplers for Mitsuba 3, and "
+                "the study of which one to use and what its accuracy costs in time.")
     sub = p.add_subparsers(dest="command", required=True, metavar="{study,sequences,info}")
 
     s = sub.add_parser("study", help="run the study (quick default, --full for paper size)",
@@ -512,7 +513,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--plot-n", type=int, default=256,
                    help="points per plot, 1..65536 (default 256)")
     q.add_argument("--seed", type=int, default=0,
-                   help="seed of the randomised sequences, 0..2^32-1 (default 0)")
+                   help="seed of random and jittered (and of the paper's estimator's "
+                   "boxes), 0..2^32-1 (default 0); the low-discrepancy sequences are "
+                   "listed unrandomised, as in the paper")
     q.add_argument("--out", default="results/sequences", help="output directory")
     q.set_defaults(fn=cmd_sequences)
 
