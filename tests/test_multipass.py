@@ -118,21 +118,59 @@ def ptracer_scene(kind: str, film: str, spp: int = 16, samples_per_pass=None, **
                                          ("lattice", {"scramble": "none"})])
 def test_a_bound_sampler_renders_ptracer_as_an_unbound_one(kind, props, film):
     """ptracer's one pass is film.size() x spp samples: bound (by lowdisc.bind_film, which
-    passes the scene's integrator, or without the integrator) the sampler must read it
-    as one pass, as unbound, not refuse it (crop) or take it for two passes of 8 and
-    sample half of each point set (border)."""
+    passes the scene's integrator) the sampler must read it as one pass, as unbound, not
+    refuse it (crop) or take it for two passes of 8 and sample half of each point set
+    (border)."""
     unbound = image(ptracer_scene(kind, film, **props))
     assert np.isfinite(unbound).all() and unbound.max() > 0
     tol = 1e-5 * unbound.max()      # ptracer splats atomically: sums in any order
     scene = ptracer_scene(kind, film, **props)
     assert lowdisc.bind_film(scene) == 1
     assert np.abs(image(scene) - unbound).max() <= tol, (kind, film)
-    scene = ptracer_scene(kind, film, **props)
-    scene.sensors()[0].sampler().bind_film(scene.sensors()[0].film())   # integrator unknown
-    assert np.abs(image(scene) - unbound).max() <= tol, (kind, film)
+    if film == "crop":
+        # bound without the integrator (taken for a sampling one): no path reading fits
+        # this wavefront, so the whole film's one pass is taken, not refused
+        scene = ptracer_scene(kind, film, **props)
+        scene.sensors()[0].sampler().bind_film(scene.sensors()[0].film())
+        assert np.abs(image(scene) - unbound).max() <= tol, (kind, film)
     if props.get("scramble") != "none":   # and not by accident: other samples differ
         assert np.abs(image(ptracer_scene(kind, film, **props), seed=6) - unbound).max() \
             > 1e-3 * unbound.max()
+
+
+def test_bind_with_the_integrator_that_renders():
+    """The border film's ptracer pass (96 pixels x 16) is also two path passes (192 x 8):
+    the bound integrator decides, so a scene of path rendered by ptracer is bound with
+    ptracer, and a path multi-pass render bound with ptracer is refused, naming the fix."""
+    tracer = mi.load_dict({"type": "ptracer", "max_depth": 3})
+    want = image(ptracer_scene("sobol", "border"))
+    scene = cornell_film("sobol", "border", 16)
+    assert lowdisc.bind_film(scene, tracer) == 1
+    with lowdisc.render_guard():
+        got = np.array(mi.render(scene, integrator=tracer, seed=5), dtype=np.float64)
+    assert np.abs(got - want).max() <= 1e-5 * want.max()
+    # a sampler bound without an integrator is taken for a sampling one, as before the
+    # argument existed: path's passes of 8 on this film render as one pass of 16
+    one = image(cornell_film("sobol", "border", 16))
+    scene = cornell_film("sobol", "border", 16, samples_per_pass=8)
+    scene.sensors()[0].sampler().bind_film(scene.sensors()[0].film())
+    assert np.abs(image(scene) - one).max() <= 1e-5 * one.max()
+    scene = cornell_film("sobol", "border", 16, samples_per_pass=8)
+    assert lowdisc.bind_film(scene, tracer) == 1
+    with pytest.raises(RuntimeError) as err:
+        image(scene)
+    assert "bind again with it" in chain(err.value)
+
+
+def cornell_film(kind: str, film: str, spp: int, samples_per_pass=None):
+    """The Cornell box under path on one of FILMS."""
+    scene = mi.cornell_box()
+    scene["sensor"]["film"].update(FILMS[film])
+    scene["sensor"]["sampler"] = {"type": kind, "sample_count": spp}
+    scene["integrator"] = {"type": "path", "max_depth": 3}
+    if samples_per_pass:
+        scene["integrator"]["samples_per_pass"] = samples_per_pass
+    return mi.load_dict(scene)
 
 
 @pytest.mark.parametrize("film", sorted(FILMS))

@@ -196,6 +196,17 @@ def test_set_sample_count_refusals_name_the_sampler_and_the_bound():
     assert capped.sample_count() == 32
 
 
+def test_fork_and_clone_keep_a_count_lowered_below_the_loaded_one():
+    """render_passes lowers max_sample_count below the count a scene loaded with; Mitsuba
+    forks (scalar path) and clones (its Python AD integrators) the sampler then."""
+    s = mi.load_dict({"type": "sobol", "sample_count": 64})
+    s.set_max_sample_count(16)
+    s.set_sample_count(8)
+    s.sample_offset = 8
+    for other in (s.fork(), s.clone()):
+        assert other.sample_count() == 8 and other.sample_offset == 8
+
+
 def test_a_table_the_family_cannot_build_names_the_sampler():
     message = load_error({"type": "halton", "table": True})
     assert_names(message, "halton sampler: a halton look-up table supports scramble "

@@ -167,6 +167,15 @@ def test_zero_points_are_an_empty_array_for_every_family(name):
     assert got.shape == (0, 3) and got.dtype == np.float64
     with pytest.raises(ValueError, match="scramble"):
         sequences.points(name, 0, 2, scramble="bogus")
+    with pytest.raises(ValueError, match="seed"):
+        sequences.points(name, 0, 2, seed=0.5)
+
+
+def test_zero_points_take_options_that_depend_on_the_count():
+    # a generator is bounded by N: there is no N to hold it to (it was refused as "1..1")
+    assert sequences.points("lattice", 0, 2, generator=3).shape == (0, 2)
+    with pytest.raises(TypeError):                # an unknown option is still unknown
+        sequences.points("lattice", 0, 2, bogus=3)
 
 
 def test_bad_environment_is_refused(monkeypatch):

@@ -94,8 +94,10 @@ def test_a_refused_seed_leaves_the_sampler_usable():
     s.seed(0)
     s.next_2d()
     s.advance()
-    with pytest.raises(RuntimeError, match="after 1 of the pixel's 4 samples"):
+    with pytest.raises(RuntimeError, match="after 1 of the pixel's 4 samples") as err:
         s.seed(1)
+    # in a scalar variant binding the film changes nothing: the message says what does
+    assert "render_passes" in str(err.value) and "bind_film does not help" in str(err.value)
     with pytest.raises(RuntimeError, match="seed\\(\\) must be called"):
         s.next_2d()                       # nothing of the abandoned pixel goes on
     s.seed(2)                             # ... and the next seed starts afresh

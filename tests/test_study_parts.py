@@ -15,7 +15,8 @@ from lowdisc.study.specs import StudyConfig  # noqa: E402
 
 def test_registry_is_the_default_parts_in_order():
     assert parts.names() == StudyConfig.quick().parts
-    assert cli._option_parts() == {"--seeds": ("patterns", "curves", "lights", "adaptive"),
+    assert cli._option_parts() == {"--seeds": ("patterns", "curves", "lights", "adaptive",
+                                               "scenes"),
                                    "--repeats": ("patterns", "curves", "lights", "tables")}
 
 

@@ -21,10 +21,11 @@ def register(variant: str | None = None) -> None:
     plugins.register(variant)
 
 
-def bind_film(scene) -> int:
-    """Bind every lowdisc sampler of ``scene``'s sensors to its sensor's film, so that it
-    renders Mitsuba's multi-pass renders correctly, and so that sobol's ``blue_noise``
-    option, which needs the image's width and height, can render at all
-    (``lowdisc.render.bind_film``). Returns how many samplers were bound."""
+def bind_film(scene, integrator=None) -> int:
+    """Bind every lowdisc sampler of ``scene``'s sensors to its sensor's film, and to the
+    integrator that will render (default: the scene's), so that it renders Mitsuba's
+    multi-pass renders correctly, and so that sobol's ``blue_noise`` option, which needs
+    the image's width and height, can render at all (``lowdisc.render.bind_film``).
+    Returns how many samplers were bound."""
     from .render import bind_film as bind
-    return bind(scene)
+    return bind(scene, integrator)

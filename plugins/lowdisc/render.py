@@ -61,8 +61,14 @@ def _lowdisc_sampler(scene, sensor_index=0):
 WAVEFRONT_LIMIT = 0xFFFFFFFF
 
 
-def _film_pixels(sensor) -> int:
+def _film_pixels(sensor, integrator=None) -> int:
+    """The pixels one of Mitsuba's passes covers: the whole film for an adjoint
+    integrator (ptracer), else the crop plus the border where the film samples it."""
+    import mitsuba as mi
     film = sensor.film()
+    if integrator is not None and isinstance(integrator, mi.AdjointIntegrator):
+        w, h = (int(v) for v in film.size())
+        return w * h
     w, h = (int(v) for v in film.crop_size())
     if film.sample_border():
         border = int(film.rfilter().border_size())
@@ -70,16 +76,18 @@ def _film_pixels(sensor) -> int:
     return w * h
 
 
-def bind_film(scene) -> int:
-    """Bind each sensor's lowdisc sampler to the sensor's film and the scene's integrator
-    (``bind_film`` of the sampler: the integrator says which pixels a pass covers), so
-    that Mitsuba's multi-pass renders come out right; returns how many samplers were
-    bound (samplers of other plugins are left alone)."""
+def bind_film(scene, integrator=None) -> int:
+    """Bind each sensor's lowdisc sampler to the sensor's film and to ``integrator``
+    (default: the scene's; ``bind_film`` of the sampler: the integrator says which pixels
+    a pass covers), so that Mitsuba's multi-pass renders come out right; returns how
+    many samplers were bound (samplers of other plugins are left alone). Bind again
+    with the other integrator before ``mi.render(scene, integrator=...)``."""
     bound = 0
+    integrator = scene.integrator() if integrator is None else integrator
     for sensor in scene.sensors():
         sampler = sensor.sampler()
         if hasattr(sampler, "bind_film"):
-            sampler.bind_film(sensor.film(), scene.integrator())
+            sampler.bind_film(sensor.film(), integrator)
             bound += 1
     return bound
 
@@ -114,7 +122,8 @@ def render_passes(scene, spp: int, passes: int, seed: int = 0, sensor: int = 0) 
     if check_int(passes, "passes", 1) and spp % passes:
         raise ValueError(f"passes must be a positive divisor of spp={spp}, got {passes}")
     sampler = _lowdisc_sampler(scene, sensor)
-    passes = plan_passes(_film_pixels(scene.sensors()[sensor]), spp, passes, WAVEFRONT_LIMIT)
+    passes = plan_passes(_film_pixels(scene.sensors()[sensor], scene.integrator()), spp,
+                         passes, WAVEFRONT_LIMIT)
     per = spp // passes
     with sampler.restored_counts():
         sampler.set_max_sample_count(spp)

@@ -124,11 +124,23 @@ BLUE_NOISE_UNRANDOMISED_TILES = (
     "samples.")
 
 
-SCALAR_RESEED_NOTE = (
-    " (In a scalar variant: seed() came after {done} of the pixel's {spp} samples. A "
-    "script that drives the sampler itself should draw all {spp}, with advance() after "
-    "each, before seeding again, or seed a fork(); the sampler stays usable, and the "
-    "next seed() starts afresh.)")
+BOUND_MULTIPASS_MESSAGE = (
+    "lowdisc {name} sampler: Mitsuba is rendering this image in several passes, but the "
+    "wavefront read as one whole pass over the bound film, as {kind} integrator lays it "
+    "out (bind_film). If another integrator renders than the one bound (mi.render(scene, "
+    "integrator=...)), bind again with it: sampler.bind_film(film, integrator); or use "
+    "lowdisc.render.render_passes(scene, spp=..., passes=...).")
+
+SCALAR_MULTIPASS_MESSAGE = (
+    "lowdisc {name} sampler: seed() came after {done} of the pixel's {spp} samples. "
+    "Mitsuba does this when it renders in several passes (the integrator's "
+    "samples_per_pass below the sample count): in a scalar variant each pass would "
+    "restart the pixel's point set, so the sampler refuses rather than render a wrong "
+    "image (bind_film does not help here). Render in one pass, or use "
+    "lowdisc.render.render_passes(scene, spp=..., passes=...). A script that drives the "
+    "sampler itself should draw all {spp}, with advance() after each, before seeding "
+    "again, or seed a fork(); the sampler stays usable, and the next seed() starts "
+    "afresh.")
 
 SCALAR_SPENT_MESSAGE = (
     "{label}: all {spp} samples of this seed are drawn, and scramble='none' has no "
@@ -247,7 +259,7 @@ class LowdiscSampler:
         self._pixels = 1
         self._static_dim = None
         self._film = None          # bind_film: the film whose pixels the wavefront covers
-        self._film_adjoint = None  # bind_film: whether an adjoint integrator renders it
+        self._film_adjoint = False  # bind_film: whether an adjoint integrator renders it
         self._per_pass = None      # samples per pixel in each of Mitsuba's passes
         self._advances = 0         # scalar: advance() calls since the last seed()
         self._seed_word = 0        # scalar: the last seed
@@ -397,10 +409,16 @@ class LowdiscSampler:
         What "pixels" means depends on the integrator: a sampling integrator (``path``,
         ``direct``, ...) covers the film's crop plus the filter's border where the film
         samples it; an adjoint one (``ptracer``) covers the whole film
-        (``film.size()``), whatever the crop. ``integrator`` (the one that will render)
-        says which; without it both are tried, a one-pass reading first (where a
-        reading is wrong, the passes' ``advance()`` then refuses loudly instead of a
-        pass sampling only part of each point set)."""
+        (``film.size()``), whatever the crop. ``integrator`` (the one that will render;
+        ``lowdisc.bind_film(scene)`` passes the scene's) says which; without it the
+        sampler takes a sampling integrator, as before the argument existed. Its
+        readings come first (one pass, then passes); where neither fits, one pass of
+        the other kind is taken (a ptracer pass over a cropped film, say). A wavefront
+        can fit both kinds (a 12x8 film with a sampled border of 2 at 16 spp: one
+        ptracer pass of 96 pixels, or two path passes of 192 pixels x 8): then the bound
+        kind decides, so bind again before rendering with another integrator
+        (``mi.render(scene, integrator=...)``), or a pass may sample only part of each
+        point set."""
         if film is not None and not hasattr(film, "crop_size"):
             raise TypeError(f"{self._label()}: bind_film takes a Mitsuba film (or None), "
                             f"got {type(film).__name__}")
@@ -408,8 +426,8 @@ class LowdiscSampler:
             raise TypeError(f"{self._label()}: bind_film's integrator must be a Mitsuba "
                             f"integrator (or None), got {type(integrator).__name__}")
         self._film = film
-        self._film_adjoint = (None if integrator is None
-                              else isinstance(integrator, mi.AdjointIntegrator))
+        self._film_adjoint = (integrator is not None and
+                              isinstance(integrator, mi.AdjointIntegrator))
 
     def _film_size(self, border: bool = True) -> tuple[int, int] | None:
         """(width, height) of the pixels a pass of a sampling integrator covers on the
@@ -426,10 +444,9 @@ class LowdiscSampler:
         return w, h
 
     def _pass_sizes(self) -> list[tuple[int, int]]:
-        """The (width, height) a pass may cover on the bound film, the likelier first:
-        the sampling integrators' (crop + border) and the adjoint ones' (the whole film,
-        ``film.size()``), only the bound integrator's where it is known, followed by the
-        other's (``mi.render(scene, integrator=...)`` may render with another)."""
+        """The (width, height) a pass may cover on the bound film: the bound kind of
+        integrator's first (sampling: crop + border; adjoint: the whole film,
+        ``film.size()``), then the other kind's; empty when no film is bound."""
         if self._film is None:
             return []
         sampling = self._film_size()
@@ -487,12 +504,12 @@ class LowdiscSampler:
 
     def _samples_per_pass(self, size: int, spp: int) -> int:
         """Samples of each pixel in this wavefront: ``spp`` (one pass) unless the bound
-        film says Mitsuba renders fewer per pass (``_pass_sizes``: where the integrator
-        is known, its own reading first; else any one-pass reading first)."""
+        film says Mitsuba renders fewer per pass (``bind_film``: the bound kind of
+        integrator's readings, one pass then passes, before one pass of the other)."""
         counts = [w * h for w, h in self._pass_sizes()]
-        known = self._film_adjoint is not None
-        order = ([(counts[0], True), (counts[0], False)] + [(p, True) for p in counts[1:]]
-                 if known else [(p, True) for p in counts] + [(p, False) for p in counts])
+        if not counts:
+            return spp
+        order = [(counts[0], True), (counts[0], False)] + [(p, True) for p in counts[1:]]
         for pixels, one_pass in order:
             if one_pass and size == pixels * spp:
                 return spp
@@ -582,9 +599,8 @@ class LowdiscSampler:
             self._advances = 0
             if 0 < done < self.sample_count():
                 self._pixel_key = None   # no sample of the abandoned pixel goes on
-                raise RuntimeError(MULTIPASS_MESSAGE.format(name=self.family.name) +
-                                   SCALAR_RESEED_NOTE.format(done=done,
-                                                             spp=self.sample_count()))
+                raise RuntimeError(SCALAR_MULTIPASS_MESSAGE.format(
+                    name=self.family.name, done=done, spp=self.sample_count()))
             # Scalar variants seed each pixel with a number unique to it: it serves as
             # the pixel's number (the block of the global sequence in unrandomised mode).
             self._seed_word = int(seed)
@@ -601,6 +617,10 @@ class LowdiscSampler:
             # the next pass renders each pixel's next per-pass block of samples
             per = self._per_pass
             if per is None or per >= self.sample_count():
+                if self._film is not None:
+                    raise RuntimeError(BOUND_MULTIPASS_MESSAGE.format(
+                        name=self.family.name,
+                        kind="an adjoint" if self._film_adjoint else "a sampling"))
                 raise RuntimeError(MULTIPASS_MESSAGE.format(name=self.family.name))
             self._index = self._index + dr.opaque(mi.UInt32, per)
             self._dim = dr.opaque(mi.UInt32, 0)
@@ -720,7 +740,10 @@ class LowdiscSampler:
             dr.schedule(self._zorder)
 
     def fork(self):
-        other = type(self)(config=self.config)
+        # constructed with today's count: max_sample_count may have been set below the
+        # count the sampler was loaded with (render_passes does), which the constructor
+        # would refuse
+        other = type(self)(config={**self.config, "sample_count": self.sample_count()})
         other.set_sample_count(self.sample_count())
         other.sample_offset = self.sample_offset
         other._film, other._film_adjoint = self._film, self._film_adjoint

@@ -66,7 +66,7 @@ def points(name: str, n: int, dim: int = 2, scramble: str = "none", seed: int = 
     """The first ``n`` points of sequence ``name`` in ``dim`` dimensions.
 
     Returns float64, shape (n, dim), every value in [0, 1) (n = 0: an empty (0, dim)
-    array). ``scramble`` is the family's randomisation (``"none"`` is the plain
+    array, whatever the size-dependent options, e.g. a lattice ``generator``). ``scramble`` is the family's randomisation (``"none"`` is the plain
     construction; see each module for the others); ``seed`` (an integer, used modulo
     2^32) keys the randomisation. Extra ``options`` go to the family (e.g.
     ``generator=`` for ``lattice``, ``trinomial=`` for ``gfsr``).
@@ -89,11 +89,19 @@ def points(name: str, n: int, dim: int = 2, scramble: str = "none", seed: int = 
     rec = families.get(name)
     if n == 0:
         # an empty (0, dim) array, as scipy.stats.qmc's random(0), from every family
-        # (some refuse a set of 0 points); the other arguments are checked all the same
+        # (some refuse a set of 0 points). dim, scramble and seed are checked as for a
+        # set of one point; an option whose bounds depend on the set's size (a lattice
+        # generator, 1..N - 1) has none to be checked against
         import warnings
         with warnings.catch_warnings():   # e.g. lattice's warning about a 1-point set
             warnings.simplefilter("ignore")
-            return rec.impl.points(1, dim, scramble, seed, **options)[:0]
+            try:
+                rec.impl.points(1, dim, scramble, seed, **options)
+            except ValueError:
+                if not options:
+                    raise
+                rec.impl.points(1, dim, scramble, seed)
+        return np.empty((0, dim), dtype=np.float64)
     if kind == "numpy" or not rec.kernel_points:
         return rec.impl.points(n, dim, scramble, seed, **options)
     count, columns = rec.impl.point_columns(n, dim, scramble, seed, **options)
