@@ -56,4 +56,8 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import argparse
+    # no options: the measurement is fixed (the docstring says what it runs); --help works
+    argparse.ArgumentParser(description=__doc__,
+                            formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     main()

@@ -174,6 +174,7 @@ def analytic_rows(name: str, size: int, spp: int, seeds: int, variant: str, ref,
         rows.append({"scene": name, "size": size, "spp": spp, "sampler": label,
                      "seeds": seeds, "variant": variant,
                      "rel_rmse": float(np.sqrt(max(0.0, mse.mean()) / ref.mean_square)),
+                     "ref_noise_limited": bool(mse.mean() <= 0),
                      "mse_seeds": mse.tolist(), "bias_t": t, "bias_t_seed_means": t,
                      "time_median_s": float(np.median(times))})
         errors[label] = err
@@ -196,6 +197,13 @@ def table_lines(rows, cutoff: float, pair) -> list[str]:
                  and x["sampler"] == without)
         i = next(x for x in rows if x["scene"] == r["scene"] and x["spp"] == r["spp"]
                  and x["sampler"] == "independent")
+        if r.get("ref_noise_limited") or d.get("ref_noise_limited"):
+            # the reference's own noise is at least the error: nothing left to compare
+            out.append(f"| {r['scene']} | {r['spp']} | below the reference's noise: raise "
+                       "--ref-renders or --ref-spp |" + " - |" * 10 + " no |")
+            if r["spp"] == 16:
+                met[r["scene"]] = False
+            continue
         q_rmse = r["rel_rmse"] / d["rel_rmse"]
         # relative standard error of the RMSE ratio (delta method on the per-seed MSEs)
         rel = [np.std(x["mse_seeds"], ddof=1) / np.sqrt(len(x["mse_seeds"])) /

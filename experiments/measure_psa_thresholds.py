@@ -91,4 +91,8 @@ def near_hemisphere(mi, psa, rng, samples, per_bin=6):
 
 
 if __name__ == "__main__":
+    import argparse
+    # no options: the measurement is fixed (the docstring says what it runs); --help works
+    argparse.ArgumentParser(description=__doc__,
+                            formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     main()

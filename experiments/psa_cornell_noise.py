@@ -32,4 +32,8 @@ def main(spp=64, size=64, seeds=(1, 2, 3, 4)):
 
 
 if __name__ == "__main__":
+    import argparse
+    # no options: the measurement is fixed (the docstring says what it runs); --help works
+    argparse.ArgumentParser(description=__doc__,
+                            formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     main()

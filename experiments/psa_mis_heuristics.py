@@ -39,4 +39,8 @@ def main(seeds=range(6)):
 
 
 if __name__ == "__main__":
+    import argparse
+    # no options: the measurement is fixed (the docstring says what it runs); --help works
+    argparse.ArgumentParser(description=__doc__,
+                            formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     main()

@@ -89,3 +89,25 @@ def test_a_rename_of_a_label_no_row_has_is_refused(bench, tmp_path, capsys):
     with pytest.raises(SystemExit):
         run(bench, tmp_path, [row("independent", 0.25)], "--rename", "sobl=sobol")
     assert "no row is labelled 'sobl'" in capsys.readouterr().err
+
+
+def test_an_error_below_the_references_noise_is_said_not_scored_as_zero():
+    """The reference's noise is subtracted from the measured MSE; where it is the larger
+    the score was 0.0000, its equal-time ratio 0 and blue_noise.py divided by it."""
+    import numpy as np
+    from lowdisc import benchmark_scenes as bs
+    rng = np.random.default_rng(1)
+    mean = np.full((4, 4, 3), 1.0)
+    noisy = bs.Reference(mean=mean, var_of_mean=np.full_like(mean, 1e-2), renders=2, spp=16)
+    quiet = bs.Reference(mean=mean, var_of_mean=np.full_like(mean, 1e-8), renders=2, spp=16)
+    imgs = [mean + 1e-3 * rng.standard_normal(mean.shape) for _ in range(3)]
+    low = bs.scores(imgs, noisy)
+    assert low["ref_noise_limited"] and low["rel_rmse"] == 0.0
+    assert not bs.scores(imgs, quiet)["ref_noise_limited"]
+    rows = [dict(row(label, 0.01), **bs.scores(imgs, ref), eq_time_rel_rmse=0.01)
+            for label, ref in (("sobol", noisy), ("independent", quiet),
+                               ("multijitter", quiet))]
+    _, body = bs.table(rows, "cornell")
+    assert "below the reference's noise" in body[0][1] and "0.0000" not in body[0][1]
+    _, verdict = bs.verdict(rows)
+    assert verdict[0][3] == "-" and "below the reference's noise" in verdict[0][2]

@@ -202,6 +202,9 @@ def scores(imgs, ref: Reference) -> dict:
     se_r2 = float(np.sum(ref.var_of_mean)) / values ** 2
     ref_level = float(np.mean(ref.mean))
     return {"rel_rmse": math.sqrt(mse / scale), "rel_rmse_raw": math.sqrt(mse_raw / scale),
+            # the reference's own noise is at least the measured error: the subtraction
+            # leaves nothing to measure (rel_rmse 0); tables say so instead of a number
+            "ref_noise_limited": bool(mse_raw <= ref.noise_mse),
             "ref_noise_share": ref.noise_mse / mse_raw if mse_raw else math.nan,
             "bias_rel": diff / ref_level, "bias_t": diff / math.sqrt(se_x2 + se_r2),
             "nan_values": int(sum(np.count_nonzero(~np.isfinite(np.asarray(i))) for i in imgs))}
@@ -265,6 +268,10 @@ def table(rows, scene) -> tuple[list, list]:
         cells = [label]
         for n in spps:
             r = next((r for r in mine if r["spp"] == n and r["sampler"] == label), None)
+            if r is not None and r.get("ref_noise_limited"):
+                cells.append(f"below the reference's noise / {r['time_ratio']:.2f} / - / "
+                             f"{r['bias_t']:+.1f}")
+                continue
             cells.append("-" if r is None else
                          f"{r['rel_rmse']:.4f} / {r['time_ratio']:.2f} / "
                          f"{r['eq_time_rel_rmse']:.4f} / {r['bias_t']:+.1f}"
@@ -287,6 +294,12 @@ def verdict(rows, default: str = "sobol") -> tuple[list, list]:
             if d is None or not m:
                 continue
             best = min(m, key=lambda r: r["eq_time_rel_rmse"])
+            if any(r.get("ref_noise_limited") for r in (d, best)):
+                # an error below the reference's noise cannot be compared: say so
+                out.append([scene, n, "- (an error below the reference's noise: more "
+                            "reference renders or spp)", "-", f"{d['bias_t']:+.1f}",
+                            "yes" if abs(d["bias_t"]) < 3 else "no"])
+                continue
             q = d["eq_time_rel_rmse"] / best["eq_time_rel_rmse"]
             out.append([scene, n, f"{q:.2f} ({best['sampler']})", "yes" if q <= 0.8 else "no",
                         f"{d['bias_t']:+.1f}", "yes" if abs(d["bias_t"]) < 3 else "no"])
