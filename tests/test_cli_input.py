@@ -281,3 +281,16 @@ def test_info_refuses_unknown_variants(capsys, args, needle):
     assert not captured.out
     err = captured.err.strip()
     assert len(err.splitlines()) == 1 and needle in err, err
+
+
+def test_info_exits_1_when_no_colour_mode_can_run(capsys, monkeypatch):
+    from lowdisc import variants
+
+    def nowhere(name, colour):
+        raise variants.VariantError(f"{colour}: no device here")
+    monkeypatch.setattr(variants, "in_colour", nowhere)
+    assert cli.main(["info"]) == 1
+    out = capsys.readouterr().out
+    assert "mono: unavailable: mono: no device here" in out and "rgb: unavailable" in out
+    monkeypatch.undo()
+    assert cli.main(["info"]) == 0          # here llvm runs (the suite needs it)

@@ -2,7 +2,8 @@
 
     lowdisc study [--full] [options]   the study (quick built-in default; --full: paper size)
     lowdisc sequences [options]        discrepancy table of every sequence, and point plots
-    lowdisc info [--variant NAME]      the Mitsuba variant that would be used, and why
+    lowdisc info [--variant NAME]      the Mitsuba variant that would be used (where none
+                                       can, why; exit status 1)
 
 Bad input exits with status 2 and one line, ``lowdisc: error: ...`` naming the option and
 what it allows, before anything renders or is written; nothing already written is lost.
@@ -451,12 +452,14 @@ def cmd_info(args) -> int:
     print(f"mitsuba {mi.__version__}, libLLVM "
           f"{'.'.join(map(str, version)) if version else 'not loaded'}, "
           f"CUDA {'yes' if variants.cuda_works() else 'no'}")
+    available = 0
     for colour in ("mono", "rgb"):
         try:
             print(f"{colour:>4}: {variants.in_colour(args.variant, colour)}")
+            available += 1
         except variants.VariantError as err:
             print(f"{colour:>4}: unavailable: {err}")
-    return 0
+    return 0 if available else 1     # a script can test whether the study could run
 
 
 class _Parser(argparse.ArgumentParser):
