@@ -20,6 +20,10 @@ def run_part(part: str, name: str, argv=None) -> int:
     from lowdisc.cli import main
 
     args = list(sys.argv[1:] if argv is None else argv)
+    if "-h" in args or "--help" in args:
+        print(f"{name}.py runs `lowdisc study --full --parts {part}` into "
+              f"results/{name}/ (--quick: the quick study's size instead of --full; --out "
+              "another folder); its other options are lowdisc study's:\n")
     size = [] if "--quick" in args else ["--full"]
     args = [a for a in args if a != "--quick"]
     if "--parts" in args or any(a.startswith("--parts=") for a in args):
