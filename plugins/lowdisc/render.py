@@ -65,14 +65,8 @@ def _film_pixels(sensor, integrator=None) -> int:
     """The pixels one of Mitsuba's passes covers: the whole film for an adjoint
     integrator (ptracer), else the crop plus the border where the film samples it."""
     import mitsuba as mi
-    film = sensor.film()
-    if integrator is not None and isinstance(integrator, mi.AdjointIntegrator):
-        w, h = (int(v) for v in film.size())
-        return w * h
-    w, h = (int(v) for v in film.crop_size())
-    if film.sample_border():
-        border = int(film.rfilter().border_size())
-        w, h = w + 2 * border, h + 2 * border
+    from .mitsuba_plugins.samplers import film_pass_size
+    w, h = film_pass_size(sensor.film(), isinstance(integrator, mi.AdjointIntegrator))
     return w * h
 
 

@@ -76,6 +76,20 @@ def count_limit(name: str) -> int:
 MITSUBA_MAX_COUNT = 0xFFFFFFFF
 
 
+def film_pass_size(film, adjoint: bool = False, border: bool = True) -> tuple[int, int]:
+    """(width, height) of the pixels one of Mitsuba's passes covers on ``film``: the whole
+    film (``film.size()``) for an adjoint integrator (ptracer); else its crop, plus the
+    filter's border on each side where the film samples it (``border``)."""
+    if adjoint:
+        w, h = (int(v) for v in film.size())
+        return w, h
+    w, h = (int(v) for v in film.crop_size())
+    if border and film.sample_border():
+        b = int(film.rfilter().border_size())
+        w, h = w + 2 * b, h + 2 * b
+    return w, h
+
+
 def _power_text(n: int) -> str:
     return f" (2^{n.bit_length() - 1})" if n & (n - 1) == 0 else ""
 
@@ -374,8 +388,6 @@ class LowdiscSampler:
         try:
             return self.family.impl.check_count(count, **self.config["params"])
         except ValueError as err:
-            if str(err).startswith(self._label()):
-                raise
             raise ValueError(f"{self._label()}: {err}") from None
 
     def set_sample_offset(self, offset: int) -> None:
@@ -426,22 +438,14 @@ class LowdiscSampler:
             raise TypeError(f"{self._label()}: bind_film's integrator must be a Mitsuba "
                             f"integrator (or None), got {type(integrator).__name__}")
         self._film = film
-        self._film_adjoint = (integrator is not None and
-                              isinstance(integrator, mi.AdjointIntegrator))
+        self._film_adjoint = isinstance(integrator, mi.AdjointIntegrator)
 
     def _film_size(self, border: bool = True) -> tuple[int, int] | None:
         """(width, height) of the pixels a pass of a sampling integrator covers on the
         bound film: its crop, plus the filter's border on each side where the film
         samples it (``border``), as Mitsuba lays out its wavefront; None when no film is
         bound."""
-        film = self._film
-        if film is None:
-            return None
-        w, h = (int(v) for v in film.crop_size())
-        if border and film.sample_border():
-            b = int(film.rfilter().border_size())
-            w, h = w + 2 * b, h + 2 * b
-        return w, h
+        return None if self._film is None else film_pass_size(self._film, border=border)
 
     def _pass_sizes(self) -> list[tuple[int, int]]:
         """The (width, height) a pass may cover on the bound film: the bound kind of
@@ -450,7 +454,7 @@ class LowdiscSampler:
         if self._film is None:
             return []
         sampling = self._film_size()
-        adjoint = tuple(int(v) for v in self._film.size())
+        adjoint = film_pass_size(self._film, adjoint=True)
         order = [adjoint, sampling] if self._film_adjoint else \
             [sampling, adjoint]
         return list(dict.fromkeys(order))
@@ -744,7 +748,6 @@ class LowdiscSampler:
         # count the sampler was loaded with (render_passes does), which the constructor
         # would refuse
         other = type(self)(config={**self.config, "sample_count": self.sample_count()})
-        other.set_sample_count(self.sample_count())
         other.sample_offset = self.sample_offset
         other._film, other._film_adjoint = self._film, self._film_adjoint
         return other
