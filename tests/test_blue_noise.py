@@ -131,6 +131,20 @@ def test_4d_blocks_are_nets_with_blue_noise(m):
     assert nets.is_net(a.reshape(-1, 2), m + 4)      # the 4x4 square of all 16 pixels
 
 
+@pytest.mark.parametrize("m", [2, 4])
+def test_8d_blocks_are_nets_with_blue_noise(m):
+    """layout="8d" with blue noise: each pixel's block of four pairs is the net it is
+    without blue noise (test_sobol_layout.py: t <= 5 for m <= 10), and the block's first
+    pair keeps the blue-noise structure across a 2x2 quad and the 4x4 square."""
+    pts = [zpoints(2, m, 4 + s, layout="8d") for s in range(4)]      # block 1
+    for p in range(16):
+        assert nets.is_net(np.concatenate([x[p] for x in pts], 1), m, t=min(5, m))
+        assert nets.is_net(pts[0][p], m)
+    for q in range(4):
+        assert nets.is_net(pts[0][4 * q:4 * q + 4].reshape(-1, 2), m + 2), q
+    assert nets.is_net(pts[0].reshape(-1, 2), m + 4)
+
+
 def test_pairs_are_decorrelated_and_pixels_differ():
     """P(x_a < 1/2, x_b < 1/2) = 1/4 for coordinates of different pairs of one pixel, over
     keys and pixels (a pair copied from another would give 1/2); and no two pixels have

@@ -1,12 +1,15 @@
-"""Sobol's ``layout="4d"``: Owen-scrambled 4D Sobol blocks of two dimension pairs.
+"""Sobol's ``layout="4d"`` and ``"8d"``: Owen-scrambled 4D (8D) Sobol blocks of two (four)
+dimension pairs.
 
 The sampler contract and the sampler tests of test_sampler_contract.py and
 test_samplers.py run ``sobol`` in its default layout, 4d; here they are run again with
-every ``sobol`` sampler they load given ``layout="2d"`` (their ``load`` wrapped), in
-scalar and llvm, so that the option keeps the contract too; then the properties of the
+every ``sobol`` sampler they load given ``layout="2d"``, then ``"8d"`` (their ``load``
+wrapped), in scalar and llvm, so that the options keep the contract too; then the
+properties of the
 4d layout itself: each block of a pixel's 2^m samples is a 4D net with the t claimed, its
 pair projections nets with the t claimed, blocks are decorrelated, a depth-8 path tracer
 gives independent's mean, and a bad value is refused naming the parameter and the values.
+The 8d layout's blocks are measured alike (their t, the 4d block they begin with).
 """
 
 import itertools
@@ -26,21 +29,21 @@ dr = pytest.importorskip("drjit")
 SCRAMBLES = sobol.SCRAMBLES
 
 
-@pytest.fixture
-def two_d(monkeypatch):
-    """Every sobol sampler the wrapped test modules load gets layout="2d" (the default
-    is 4d, which those modules test unwrapped)."""
+@pytest.fixture(params=["2d", "8d"])
+def two_d(monkeypatch, request):
+    """Every sobol sampler the wrapped test modules load gets layout="2d", then "8d" (the
+    default is 4d, which those modules test unwrapped)."""
     for module in (tc, ts):
         original = module.load
 
         def load(kind, _original=original, **props):
             if kind == "sobol":
-                props = {"layout": "2d", **props}
+                props = {"layout": request.param, **props}
             return _original(kind, **props)
         monkeypatch.setattr(module, "load", load)
 
 
-# -- the existing contract, again with layout="2d" ----------------------------------------
+# -- the existing contract, again with layout="2d" and "8d" ----------------------------------------
 
 @pytest.mark.parametrize("variant", tc.VARIANTS)
 @pytest.mark.parametrize("scramble", SCRAMBLES)
@@ -144,14 +147,81 @@ def test_default_layout_is_4d_bit_for_bit():
     assert not np.array_equal(a[:, :, 1:], b[:, :, 1:])
 
 
+# t of the 8D block of Sobol dimensions 0..7 and of its pair projections, measured for
+# m <= 10 with nets.is_net (a property of the generator matrices, so of every key and
+# block): Sobol's bound for 8 dimensions is 15; the pixel pair (0, 1) is a (0, m, 2)-net.
+T_8D = 5
+T_8D_PAIRS = {(0, 1): 0, (0, 2): 1, (0, 3): 2, (0, 4): 2, (0, 5): 3, (0, 6): 1, (0, 7): 4,
+              (1, 2): 1, (1, 3): 2, (1, 4): 2, (1, 5): 3, (1, 6): 3, (1, 7): 4, (2, 3): 2,
+              (2, 4): 3, (2, 5): 2, (2, 6): 2, (2, 7): 2, (3, 4): 3, (3, 5): 3, (3, 6): 3,
+              (3, 7): 3, (4, 5): 3, (4, 6): 2, (4, 7): 3, (5, 6): 3, (5, 7): 2, (6, 7): 3}
+
+
+def block_points_8d(m, block, scramble="owen", key=0x1234):
+    """(2^m, 8) coordinates of block ``block`` of one pixel's 2^m samples, layout 8d."""
+    j = np.arange(2 ** m, dtype=np.uint32)
+    k = hashing.word(key)
+    cols = []
+    for slot in range(4):
+        cols += sobol.pixel_words(j, 4 * block + slot, 2 ** m, scramble, k, layout="8d")
+    return np.stack(cols, axis=1) * 2.0 ** -32
+
+
+@pytest.mark.parametrize("m", range(1, 11))
+@pytest.mark.parametrize("block", [0, 2])
+@pytest.mark.parametrize("scramble", ["owen", "xor"])
+def test_8d_block_is_a_net_with_the_claimed_t(m, block, scramble):
+    x = block_points_8d(m, block, scramble, key=0xBEEF + block)
+    assert nets.is_net(x, m, t=min(T_8D, m))
+    for pair, t in T_8D_PAIRS.items():
+        assert nets.is_net(x[:, list(pair)], m, t=min(t, m)), pair
+    # the claim is tight somewhere: the block is not a net of t one lower for every m
+    if m == 10:
+        assert not nets.is_net(x, m, t=T_8D - 1)
+
+
+def test_8d_block_begins_with_the_4d_block():
+    """The first two pairs of block 0 in 8d are the 4d layout's block 0, bit for bit
+    (so the pixel positions are 2d's and 4d's); later pairs differ."""
+    m = 6
+    x8 = block_points_8d(m, 0)
+    x4 = block_points(m, 0)
+    assert np.array_equal(x8[:, :4], x4)
+    assert not np.array_equal(x8[:, 4:], block_points(m, 1))
+
+
+def test_8d_blocks_are_decorrelated():
+    m, keys = 4, 300
+    pts = np.stack([np.concatenate([block_points_8d(m, b, key=k) for b in range(2)], 1)
+                    for k in range(keys)]).reshape(-1, 16)
+    assert_groups_independent(pts, 8)
+
+
+def test_rendered_8d_pairs_are_the_claimed_nets():
+    """Through the plugin (llvm, 5 pixels, 64 samples): every block of four pairs is the
+    claimed 8D net and its slots the claimed 2D nets (the contract tests above check
+    the samples inside a symbolic loop against these)."""
+    use_variant("llvm_ad_rgb")
+    m = 6
+    s = mi.load_dict({"type": "sobol", "sample_count": 2 ** m, "layout": "8d"})
+    pts = ts.pixel_pairs(s, pixels=5, pairs=8)
+    for p in range(5):
+        for b in range(2):
+            block = pts[p, :, 4 * b: 4 * b + 4].reshape(-1, 8)
+            assert nets.is_net(block, m, t=T_8D), (p, b)
+            for slot in range(4):
+                assert nets.is_net(block[:, 2 * slot: 2 * slot + 2], m,
+                                   t=T_8D_PAIRS[(2 * slot, 2 * slot + 1)]), (p, b, slot)
+
+
 @pytest.mark.parametrize("value", ["3d", "4D", "", 4])
 def test_bad_layout_is_refused_naming_the_parameter_and_values(value):
     use_variant("llvm_ad_rgb")
     with pytest.raises(Exception) as err:
         mi.load_dict({"type": "sobol", "layout": value})
     text = str(err.value)
-    assert "layout" in text and "'2d'" in text and "'4d'" in text, text
-    with pytest.raises(ValueError, match="layout must be one of '2d', '4d'"):
+    assert "layout" in text and "'2d'" in text and "'4d'" in text and "'8d'" in text, text
+    with pytest.raises(ValueError, match="layout must be one of '2d', '4d', '8d'; got"):
         sobol.check_layout(value)
 
 

@@ -258,7 +258,10 @@ def base_table_length(n: int, scramble: str, capacity: int | None = None, pixels
     return span * pixels if scramble == "none" else span
 
 
-LAYOUTS = ("2d", "4d")
+LAYOUTS = ("2d", "4d", "8d")
+# dimension pairs per block: "8d" (an option, measured in docs/results.md) reads the 8D
+# Sobol point of dimensions 0..7 in four consecutive pairs
+PAIRS_PER_BLOCK = {"2d": 1, "4d": 2, "8d": 4}
 # The default since STORE_PROTOCOL 3: on the path-traced benchmark scenes (16 seeds) 4d's
 # error is 0.81-0.91x 2d's where the pixel and the lens, the wavelength or the sky's light
 # sample matter jointly, and within 2% of it elsewhere (docs/results.md, docs/design.md)
@@ -310,6 +313,10 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
     measures them); blocks are decorrelated by their independent shuffles. A look-up table
     (``base``) serves dimensions 0, 1; dimensions 2, 3 are computed.
 
+    ``layout="8d"`` (an option): blocks of four pairs, pairs 4b .. 4b + 3 reading Sobol
+    dimensions 0..7 at one index, shuffled and scrambled as in "4d" (a block's first two
+    pairs are the "4d" block, bit for bit): a (5, m, 8)-net for m <= 10, measured.
+
     With ``scramble == "none"`` (the paper's set-up) the pixels read one global sequence:
     pixel ``pixel`` owns the aligned block of indices [pixel * 2^bits, (pixel + 1) * 2^bits)
     in natural order, so with 2^m samples each pixel's positions form a (0, m, 2)-net, and
@@ -347,8 +354,9 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
                              f"(2 levels + {bits} index bits <= 32), got {zorder_levels!r}")
         return _pixel_words_zorder(j, pair, bits, scramble, key, pixel, int(zorder_levels),
                                    layout)
-    if layout == "4d":
-        return _pixel_words_4d(j, pair, bits, scramble, key, pixel, base)
+    if layout != "2d":
+        return _pixel_words_blocks(j, pair, bits, scramble, key, pixel, base,
+                                   PAIRS_PER_BLOCK[layout])
     if scramble == "none":
         # keyed by the pair alone; a word of j's kind (a numpy key would be converted to a
         # fresh one-element device array, a new kernel input, at every render)
@@ -363,30 +371,38 @@ def pixel_words(j, pair, n: int, scramble: str, key, *, capacity: int | None = N
             hashing.scramble_base2(w1, scramble, pk ^ 0x3))
 
 
-def _slot_words(g, slot, static: bool, b: int, base=None):
-    """The two Sobol dimensions of a 4D block's ``slot`` at index g (b: index bits):
-    dimensions 0, 1 in slot 0 (from the look-up table ``base`` if given), 2, 3 in slot 1;
-    a Python int slot traces only its own, a JIT one selects per lane."""
+def _slot_words(g, slot, static: bool, b: int, base=None, per_block: int = 2):
+    """The two Sobol dimensions of a block's ``slot`` at index g (b: index bits):
+    dimensions 2 slot, 2 slot + 1 (slot 0's from the look-up table ``base`` if given); a
+    Python int slot traces only its own, a JIT one computes the block's ``per_block``
+    slots and selects per lane."""
+    def own(s):
+        if s == 0 and base is not None:
+            return base(g)
+        return words(g, 2 * s, b), words(g, 2 * s + 1, b)
     if static:
-        if slot == 0:
-            return base(g) if base is not None else (words(g, 0, b), words(g, 1, b))
-        return words(g, 2, b), words(g, 3, b)
-    w0, w1 = base(g) if base is not None else (words(g, 0, b), words(g, 1, b))
-    w2, w3 = words(g, 2, b), words(g, 3, b)
-    odd = slot == 1
-    return arrays.select(odd, w2, w0), arrays.select(odd, w3, w1)
+        return own(slot)
+    w0, w1 = own(0)
+    for s in range(1, per_block):
+        here = slot == s
+        v0, v1 = own(s)
+        w0, w1 = arrays.select(here, v0, w0), arrays.select(here, v1, w1)
+    return w0, w1
 
 
-def _pixel_words_4d(j, pair, bits: int, scramble: str, key, pixel, base):
-    """``pixel_words`` with ``layout="4d"``: pair -> (block pair >> 1, slot pair & 1).
-    ``pair`` is a Python int (the slot's code alone is traced) or a JIT word inside
-    symbolic loops (both slots are computed and selected per lane)."""
+def _pixel_words_blocks(j, pair, bits: int, scramble: str, key, pixel, base,
+                        per_block: int = 2):
+    """``pixel_words`` with ``layout="4d"`` (``per_block`` 2) or ``"8d"`` (4): pair ->
+    (block pair // per_block, slot pair % per_block). ``pair`` is a Python int (the
+    slot's code alone is traced) or a JIT word inside symbolic loops (every slot of the
+    block is computed and selected per lane)."""
     static = validation.is_int(pair)
-    block, slot = pair >> 1, pair & 1
+    shift = per_block.bit_length() - 1
+    block, slot = pair >> shift, pair & (per_block - 1)
     full = bits if scramble != "none" else BITS
 
     def dims(g, b):
-        return _slot_words(g, slot, static, b, base)
+        return _slot_words(g, slot, static, b, base, per_block)
 
     if scramble == "none":
         bk = hashing.hash_words(hashing.word(block, like=j), 0xD1CE)
@@ -397,7 +413,8 @@ def _pixel_words_4d(j, pair, bits: int, scramble: str, key, pixel, base):
     bk = hashing.hash_combine(key, block)
     i = hashing.padding_index(j, block, bk ^ 0x1, bits)
     w0, w1 = dims(i, bits)
-    # coordinate c = 2 slot + {0, 1} of the block has its own scramble key
+    # coordinate c = 2 slot + {0, 1} of the block has its own scramble key (so the
+    # first two pairs of an "8d" block are the "4d" block's, bit for bit)
     c = 2 * slot if static else hashing.word(2, like=j) * slot
     return (hashing.scramble_base2(w0, scramble, bk ^ (c + 0x2)),
             hashing.scramble_base2(w1, scramble, bk ^ (c + 0x3)))
@@ -405,14 +422,16 @@ def _pixel_words_4d(j, pair, bits: int, scramble: str, key, pixel, base):
 
 def _pixel_words_zorder(j, pair, bits: int, scramble: str, key, code, levels: int,
                         layout: str):
-    """``pixel_words`` with ``blue_noise=True``, either layout: "2d" reads the 2D
+    """``pixel_words`` with ``blue_noise=True``, any layout: "2d" reads the 2D
     (0, 2)-sequence (Sobol dimensions 0, 1) in every pair, "4d" the 4D Sobol point of
-    block pair >> 1 (dimensions 0, 1 in slot 0, 2, 3 in slot 1), keyed as the plain
-    layouts key them but with the tile's key in place of the pixel's."""
+    block pair >> 1 (dimensions 0, 1 in slot 0, 2, 3 in slot 1), "8d" the 8D point of
+    block pair >> 2, keyed as the plain layouts key them but with the tile's key in place
+    of the pixel's."""
     total = 2 * levels + bits
-    four = layout == "4d"
+    per_block = PAIRS_PER_BLOCK[layout]
+    shift = per_block.bit_length() - 1
     static = validation.is_int(pair)
-    group, slot = (pair >> 1, pair & 1) if four else (pair, 0)
+    group, slot = (pair >> shift, pair & (per_block - 1)) if per_block > 1 else (pair, 0)
     if scramble == "none":
         if static and group == 0:
             i = zorder.identity_index(j, code, levels, bits)
@@ -425,9 +444,9 @@ def _pixel_words_zorder(j, pair, bits: int, scramble: str, key, code, levels: in
     else:
         gk = hashing.hash_combine(key, group)
         i = zorder.sample_index(j, code, levels, bits, gk ^ 0x1)
-    w0, w1 = _slot_words(i, slot, static or not four, total)
+    w0, w1 = _slot_words(i, slot, static or per_block == 1, total, None, per_block)
     if scramble == "none":
         return w0, w1
-    c = (2 * slot if static else hashing.word(2, like=j) * slot) if four else 0
+    c = (2 * slot if static else hashing.word(2, like=j) * slot) if per_block > 1 else 0
     return (hashing.scramble_base2(w0, scramble, gk ^ (c + 0x2)),
             hashing.scramble_base2(w1, scramble, gk ^ (c + 0x3)))

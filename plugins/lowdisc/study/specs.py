@@ -123,7 +123,8 @@ MITSUBA = tuple(SamplerSpec(k, k, (), None, "mitsuba") for k in ("multijitter", 
 ALL = PAPER + RECOMMENDED + VARIANTS + MITSUBA
 EXTRA = (SamplerSpec("halton-none", "halton", (("scramble", "none"),), None, "lowdisc"),
          SamplerSpec("sobol-2d", "sobol", (("layout", "2d"),), None, "lowdisc"),
-         SamplerSpec("sobol-4d", "sobol", (("layout", "4d"),), None, "lowdisc"))
+         SamplerSpec("sobol-4d", "sobol", (("layout", "4d"),), None, "lowdisc"),
+         SamplerSpec("sobol-8d", "sobol", (("layout", "8d"),), None, "lowdisc"))
 BY_LABEL = {s.label: s for s in ALL + EXTRA}
 
 
