@@ -167,7 +167,9 @@ def test_seed_change_reuses_the_kernel_in_light_scenes():
 
 def test_solid_angle_sampling_is_refused_in_scalar_variants():
     """Scalar variants call sample() per sample, where the light table would be rebuilt
-    every time: refused at load with the fix; area sampling and emission-only load."""
+    every time: refused at load with the fix wherever light samples are drawn; area
+    sampling, BSDF-only and emission-only load (test_integrator_scenes.py renders
+    them)."""
     use_variant("scalar_rgb")
     with pytest.raises(Exception) as info:
         mi.load_dict({"type": "lowdisc_direct"})
@@ -175,6 +177,7 @@ def test_solid_angle_sampling_is_refused_in_scalar_variants():
                for m in exception_messages(info.value))
     mi.load_dict({"type": "lowdisc_direct", "light_sampling": "area"})
     mi.load_dict({"type": "lowdisc_direct", "emitter_samples": 0, "bsdf_samples": 0})
+    mi.load_dict({"type": "lowdisc_direct", "emitter_samples": 0})
 
 
 def test_projected_solid_angle_renders_converge_to_lamberts_formula():

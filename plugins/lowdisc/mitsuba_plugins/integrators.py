@@ -13,9 +13,10 @@ Parameters:
   samples a direction in the primitive with density cos(theta) / PSA about the receiver's
   shading normal (``sampling.projected_solid_angle``; its own trusted range, solid angle
   outside it), which makes a diffuse receiver's light estimate exact. ``"area"`` is Mitsuba's
-  own emitter sampling (``Scene.sample_emitter_direction``) and works with any emitter.
-  ``"solid_angle"`` needs every emitter to be an ``area`` emitter on a triangle mesh or a
-  ``rectangle``; a light primitive (one triangle or rectangle) is picked with probability
+  own emitter sampling (``Scene.sample_emitter_direction``) and works with any emitter,
+  in every variant. ``"solid_angle"`` needs a JIT variant and, where it draws light
+  samples (``emitter_samples`` > 0), every emitter to be an ``area`` emitter on a triangle
+  mesh or a ``rectangle`` of uniform radiance; a light primitive (one triangle or rectangle) is picked with probability
   (1 / emitters) x (its area / its emitter's area), then a direction inside it uniformly
   in solid angle. Where float32 cannot be trusted (a solid angle outside the measured
   range of ``sampling.spherical_*.solid_angle_trusted``) that primitive is sampled by area
@@ -42,8 +43,11 @@ direction takes the pair after the camera's (in sobol's 4d layout, with a pinhol
 outside spectral variants, the same block as the pixel position); with ``"area"`` one
 ``next_2d`` (Mitsuba reuses it for the choice); each BSDF sample ``next_1d`` and
 ``next_2d``. A light sample is tested by a shadow ray to
-the sampled point and the emitter is evaluated there, so solid-angle sampling accepts
-emitters of uniform radiance only (a clear error otherwise; ``"area"`` handles textures).
+the sampled point and the emitter is evaluated there, with the light's shading normal at
+that point (its vertex normals interpolated as Mitsuba interpolates them at a hit: a
+light shines on the side Mitsuba's does, whatever its winding), so solid-angle sampling
+accepts emitters of uniform radiance only (a clear error otherwise; ``"area"`` handles
+textures). A scene without emitters renders black, as with ``direct``.
 """
 
 from __future__ import annotations
@@ -96,7 +100,8 @@ def _mis(heuristic, own, other, own_is_light):
         a, b = own, other
     else:
         a, b = own * own, other * other
-    return dr.select(a > 0, a / (a + b), 0.0)
+    # (the inner select keeps a scalar variant's float division away from 0 / 0)
+    return dr.select(a > 0, a / dr.select(a > 0, a + b, 1.0), 0.0)
 
 
 def extract_light_primitives(scene) -> dict:
@@ -105,15 +110,16 @@ def extract_light_primitives(scene) -> dict:
     Each emitter shape goes to the first record of ``sampling.light_shapes.LIGHT_SHAPES``
     that claims it. Returns numpy arrays: kind (the record's kind_id: 0 triangle, 1
     rectangle), p0/e1/e2 (float64 (P, 3); a triangle is p0, p0+e1, p0+e2, a rectangle
-    p0 + s e1 + t e2), prob (selection probability), emitter_id, normal, and per emitter
-    registry id the index of its first primitive (``first_of_id``, -1 if none) and
-    whether all its Mitsuba faces are one primitive (``single_of_id``: a rectangle).
+    p0 + s e1 + t e2), prob (selection probability), emitter_id, normal (the face
+    normal), sn0 / dsn1 / dsn2 (the shading normal at p0 and its changes towards p0 + e1
+    and p0 + e2: Mitsuba's vertex normals, or the face normal where a mesh has none), and
+    per emitter registry id the index of its first primitive (``first_of_id``, -1 if
+    none) and whether all its Mitsuba faces are one primitive (``single_of_id``: a
+    rectangle). The caller makes sure the scene has emitters.
     """
     import drjit as dr
     import mitsuba as mi
     emitters = list(scene.emitters())
-    if not emitters:
-        raise ValueError("lowdisc_direct: the scene has no emitters")
     lit = [shape for shape in scene.shapes() if shape.is_emitter()]
     if len(lit) != len(emitters):
         others = sorted({e.class_name() for e in emitters}
@@ -123,7 +129,7 @@ def extract_light_primitives(scene) -> dict:
             f"on {light_shapes.supported()}; this scene also has emitters without a shape "
             f"({', '.join(others) or 'e.g. environment or point lights'}); use "
             "light_sampling='area'")
-    kinds, p0s, e1s, e2s, probs, ids, normals = [], [], [], [], [], [], []
+    kinds, p0s, e1s, e2s, probs, ids, normals, shading = [], [], [], [], [], [], [], []
     first_of, single_of = {}, {}
     for shape in lit:
         emitter = shape.emitter()
@@ -145,6 +151,9 @@ def extract_light_primitives(scene) -> dict:
         probs += list(prims.share / len(emitters))
         ids += [eid] * len(prims.share)
         normals += list(prims.normal)
+        vn = prims.vertex_normals
+        shading += list(np.repeat(prims.normal[:, None, :], 3, axis=1) if vn is None else vn)
+    shading = np.array(shading)
     max_id = max(first_of)
     first_of_id = np.full(max_id + 1, -1, dtype=np.int64)
     single_of_id = np.zeros(max_id + 1, dtype=np.int64)
@@ -153,17 +162,30 @@ def extract_light_primitives(scene) -> dict:
         single_of_id[eid] = single_of[eid]
     return {"kind": np.array(kinds), "p0": np.array(p0s), "e1": np.array(e1s),
             "e2": np.array(e2s), "prob": np.array(probs),
-            "emitter_id": np.array(ids), "normal": np.array(normals), "first_of_id": first_of_id,
+            "emitter_id": np.array(ids), "normal": np.array(normals),
+            "sn0": shading[:, 0], "dsn1": shading[:, 1] - shading[:, 0],
+            "dsn2": shading[:, 2] - shading[:, 0], "first_of_id": first_of_id,
             "single_of_id": single_of_id}
+
+
+# The parameters of the radiance spectra that are the same all over a light, as Mitsuba
+# 3.9.1 lists them (mi.traverse) in the rgb, mono and spectral variants: uniform, rgb or a
+# float (in spectral: scaled D65), d65, regular, irregular, blackbody. Anything else
+# (checkerboard, bitmap, mesh_attribute: the last is not flagged SpatiallyVarying) is
+# taken for a texture.
+UNIFORM_RADIANCE_PARAMS = ({"value"}, {"value", "d65.range", "d65.values"},
+                           {"range", "values"}, {"values", "wavelengths"}, {"temperature"})
 
 
 def _require_uniform_radiance(shape) -> None:
     """Light samples evaluate the emitter at a synthesised point without texture
     coordinates, so solid-angle sampling accepts only uniform radiance (and says so)."""
     import mitsuba as mi
-    keys = [k for k in mi.traverse(shape.emitter()).keys() if k.startswith("radiance.")]
-    uniform = {"radiance.value"}, {"radiance.values", "radiance.wavelengths"}
-    if keys and set(keys) not in uniform:
+    emitter = shape.emitter()
+    keys = {k[len("radiance."):] for k in mi.traverse(emitter).keys()
+            if k.startswith("radiance.")}
+    varying = mi.has_flag(emitter.flags(), mi.EmitterFlags.SpatiallyVarying)
+    if varying or (keys and keys not in UNIFORM_RADIANCE_PARAMS):
         raise ValueError(
             f"lowdisc_direct: light_sampling={_SHAPE_SAMPLING_NAMES} need a uniform (not "
             f"textured) radiance on emitter shape {shape.id()!r}; use light_sampling='area' "
@@ -206,10 +228,11 @@ def make_integrator_class():
             self.emitter_samples, self.bsdf_samples = counts
             self.hide_emitters = hide_emitters
             self.mis = mis
-            if (self.light_sampling in SHAPE_SAMPLING and self.emitter_samples + self.bsdf_samples
-                    and not dr.is_jit_v(mi.Float)):
+            self._jit = dr.is_jit_v(mi.Float)
+            if (self.light_sampling in SHAPE_SAMPLING and self.emitter_samples
+                    and not self._jit):
                 # a scalar variant calls sample() once per sample: the light table would be
-                # read back from the scene for every sample
+                # read back from the scene for every sample (light samples only need it)
                 raise ValueError(f"lowdisc_direct: light_sampling={self.light_sampling!r} needs a JIT "
                                  f"variant (llvm_ad_*, cuda_ad_*), not {mi.variant()}; use "
                                  "light_sampling='area' in scalar variants")
@@ -236,9 +259,11 @@ def make_integrator_class():
                    "dist": mi.DiscreteDistribution(mi.Float(host["prob"])),
                    "emitter": mi.UInt32(host["emitter_id"].astype(np.uint32)),
                    "shapes": shapes}
-            for name in ("p0", "e1", "e2", "normal"):
+            for name in ("p0", "e1", "e2", "normal", "sn0", "dsn1", "dsn2"):
                 a = host[name].astype(np.float32)
                 dev[name] = [mi.Float(a[:, k]) for k in range(3)]
+            # flat lights (every rectangle, most meshes) trace no interpolation
+            dev["smooth"] = bool(np.any(host["dsn1"]) or np.any(host["dsn2"]))
             self._lights_cache = (host, dev)
             return dev
 
@@ -274,6 +299,23 @@ def make_integrator_class():
                 result = (tuple(dr.select(is_kind, v, r) for v, r in zip(value, result))
                           if isinstance(value, tuple) else dr.select(is_kind, value, result))
             return result
+
+        def _shading_normal(self, lights, index, p0, e1, e2, point):
+            """The light's shading normal at ``point`` on primitive ``index``, as
+            Mitsuba's mesh interpolates it at a hit (its vertex normals at the point's
+            barycentric coordinates, normalised): the side an area emitter lights."""
+            n0 = self._gather_vec(lights["sn0"], index)
+            if not lights["smooth"]:
+                return n0
+            q = point - p0
+            g11, g12, g22 = dr.dot(e1, e1), dr.dot(e1, e2), dr.dot(e2, e2)
+            r1, r2 = dr.dot(q, e1), dr.dot(q, e2)
+            det = g11 * g22 - g12 * g12
+            inv = dr.select(det != 0, 1.0 / dr.select(det != 0, det, 1.0), 0.0)
+            b1, b2 = (g22 * r1 - g12 * r2) * inv, (g11 * r2 - g12 * r1) * inv
+            n = dr.fma(self._gather_vec(lights["dsn1"], index), b1,
+                       dr.fma(self._gather_vec(lights["dsn2"], index), b2, n0))
+            return dr.normalize(n)
 
         def _receiver_normal(self, si):
             """The normal of the hemisphere projected-solid-angle sampling covers: the
@@ -324,10 +366,11 @@ def make_integrator_class():
             ok &= ~scene.ray_test(si.spawn_ray_to(point), ok)
             light = mi.SurfaceInteraction3f(si)
             light.p = point
-            # The primitive's face normal (its one-sidedness): with vertex normals on an
-            # emitter mesh, Mitsuba's own test near silhouettes may differ slightly.
+            # Mitsuba's area emitter lights the side its shading normal faces (vertex
+            # normals where the mesh has them, whatever the winding), as at a hit
             light.n = self._gather_vec(lights["normal"], index)
-            light.sh_frame = mi.Frame3f(light.n)
+            light.sh_frame = mi.Frame3f(self._shading_normal(lights, index, p0, e1, e2,
+                                                             point))
             light.wi = light.sh_frame.to_local(-direction)
             light.t = dist
             emitter = dr.reinterpret_array(mi.EmitterPtr,
@@ -347,13 +390,19 @@ def make_integrator_class():
             valid = active & si.is_valid()
             result = mi.Spectrum(0.0)
             if not self.hide_emitters:
-                result += si.emitter(scene, active).eval(si, active)
+                result += self._emission(scene, si, active)
             n_em, n_bs = self.emitter_samples, self.bsdf_samples
-            if n_em == n_bs == 0:
+            if n_em == n_bs == 0 or not scene.emitters() or \
+                    (not self._jit and not valid):
+                # (no emitter: black but what is seen directly, which is nothing, as
+                # Mitsuba's direct renders it; a scalar variant's miss has no BSDF, and
+                # Mitsuba dereferences it)
                 return result, valid, []
             bsdf = si.bsdf(ray)
-            lights = (self._device_lights(scene) if self.light_sampling in SHAPE_SAMPLING
-                      else None)
+            # only light samples read the light records (a BSDF-only render takes any
+            # emitter, as Mitsuba's direct does)
+            lights = (self._device_lights(scene)
+                      if self.light_sampling in SHAPE_SAMPLING and n_em else None)
             smooth = valid & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
 
             # Multi-sample MIS (Veach 1997): a sample of technique i weighs w_i(n_i p_i,
@@ -382,9 +431,17 @@ def make_integrator_class():
                 ok = valid & (bs.pdf > 0)
                 hit = scene.ray_intersect(si.spawn_ray(si.to_world(bs.wo)), ok)
                 emitter = hit.emitter(scene, ok)
-                eid = dr.reinterpret_array(mi.UInt32, emitter)
-                has_em = ok & (eid != 0)
-                radiance = emitter.eval(hit, has_em)
+                if self._jit:
+                    eid = dr.reinterpret_array(mi.UInt32, emitter)
+                    has_em = ok & (eid != 0)
+                    radiance = emitter.eval(hit, has_em)
+                else:
+                    # a scalar variant's hit without an emitter gives None, and nothing
+                    # below may then be called on it (Mitsuba dereferences the emitter)
+                    if not (bool(ok) and emitter is not None):
+                        continue
+                    has_em = True
+                    radiance = emitter.eval(hit, has_em)
                 delta = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
                 if n_em == 0:
                     w = mi.Float(1.0)
@@ -395,11 +452,20 @@ def make_integrator_class():
                         lpdf = self._primitive_pdf(lights, idx, si, hit.p, has_em)
                     else:
                         ds = mi.DirectionSample3f(scene, hit, si)
-                        lpdf = scene.pdf_emitter_direction(si, ds, has_em & ~delta)
+                        lpdf = scene.pdf_emitter_direction(si, ds,
+                                                           dr.select(delta, False, has_em))
                     w = dr.select(delta, 1.0, _mis(self.mis, bs.pdf * n_bs, lpdf * n_em,
                                                    False))
                 result += dr.select(has_em, bsdf_weight * radiance * (w / n_bs), 0.0)
             return result, valid, []
+
+        def _emission(self, scene, si, active):
+            """Radiance emitted towards the camera at the first hit (None in a scalar
+            variant where the hit has no emitter)."""
+            emitter = si.emitter(scene, active)
+            if emitter is None:
+                return mi.Spectrum(0.0)
+            return emitter.eval(si, active)
 
         def aov_names(self):
             return []

@@ -41,6 +41,11 @@ class Primitives(NamedTuple):
     e2: np.ndarray          # (P, 3)
     normal: np.ndarray      # (P, 3) unit face normals, flipped as the shape's
     share: np.ndarray       # (P,) probability of each primitive within its shape
+    # (P, 3, 3) the shading normals at p0, p0 + e1, p0 + e2 (Mitsuba's vertex normals,
+    # flipped as the shape's), interpolated at a sampled point as Mitsuba interpolates
+    # them at a hit: an area emitter lights the side its shading normal faces. None: the
+    # face normal everywhere (a mesh without vertex normals)
+    vertex_normals: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -138,13 +143,25 @@ class LightShape:
 
 def mesh_arrays(shape):
     """A Mitsuba mesh's vertices (V, 3), faces (F, 3) and unit face normals (F, 3),
-    flipped where the shape flips its normals (the side an area emitter lights)."""
+    flipped where the shape flips its normals (Mitsuba's geometric normal)."""
     v = np.array(shape.vertex_positions_buffer(), dtype=np.float64).reshape(-1, 3)
     f = np.array(shape.faces_buffer(), dtype=np.int64).reshape(-1, 3)
     flip = -1.0 if shape.has_flipped_normals() else 1.0
     face_n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]) * flip
     face_n /= np.maximum(np.linalg.norm(face_n, axis=1, keepdims=True), 1e-300)
     return v, f, face_n
+
+
+def face_vertex_normals(shape, f):
+    """(F, 3, 3) the vertex normals of each face's corners, flipped where the shape flips
+    its normals, or None for a mesh without vertex normals. Mitsuba's shading normal at
+    a hit is their barycentric interpolation, normalised (the face normal without them),
+    and an area emitter lights the side it faces, whatever the winding says: a mirrored
+    transform or an exported mesh may wind its faces against its normals."""
+    if not shape.has_vertex_normals():
+        return None
+    n = np.array(shape.vertex_normals_buffer(), dtype=np.float64).reshape(-1, 3)
+    return n[f] * (-1.0 if shape.has_flipped_normals() else 1.0)
 
 
 def _is_mesh_of_type(shape, type_name: str) -> bool:
@@ -159,7 +176,8 @@ def _triangle_primitives(shape) -> Primitives:
     v, f, face_n = mesh_arrays(shape)
     a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
     area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
-    return Primitives(a, b - a, c - a, face_n, area / area.sum())
+    return Primitives(a, b - a, c - a, face_n, area / area.sum(),
+                      face_vertex_normals(shape, f))
 
 
 def _triangle_sample(p0, e1, e2, x, u, strategy="solid_angle"):
@@ -191,9 +209,15 @@ def _rectangle_primitives(shape) -> Primitives:
     corner, ex, ey = v[0], v[1] - v[0], v[2] - v[0]
     if not np.allclose(v[3], corner + ex + ey, atol=1e-6 * np.abs(v).max()) or \
             abs(np.dot(ex, ey)) > 1e-5 * np.linalg.norm(ex) * np.linalg.norm(ey):
-        raise ValueError("lowdisc_direct: a sheared rectangle emitter is not a "
-                         "rectangle; solid-angle sampling needs perpendicular edges")
-    return Primitives(corner[None], ex[None], ey[None], face_n[:1], np.ones(1))
+        raise ValueError(
+            f"lowdisc_direct: emitter shape {shape.id()!r} is a sheared rectangle (its "
+            "to_world makes its edges non-perpendicular), which solid-angle and "
+            "projected-solid-angle sampling do not take (they sample rectangles with "
+            "perpendicular edges); use light_sampling='area', or a triangle mesh of the "
+            "same shape")
+    # a rectangle's four vertex normals are one (its to_world applied to +z as a normal)
+    corners = face_vertex_normals(shape, np.array([[0, 1, 2]]))
+    return Primitives(corner[None], ex[None], ey[None], face_n[:1], np.ones(1), corners)
 
 
 def _in_rectangle(s, t, tolerance):
