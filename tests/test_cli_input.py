@@ -155,6 +155,38 @@ def test_one_seed_leaves_the_scenes_part_out_unless_named(tmp_path, capsys, stud
             capsys, "the scenes part needs at least 2 seeds")
 
 
+def test_curves_with_one_sample_count_is_refused(tmp_path, capsys, study):
+    # (it had run and written an empty plot and an empty slope table)
+    refused(["study", "--parts", "curves", "--spp", "4", "--size", "8"], tmp_path / "out",
+            capsys, "the curves part needs at least two sample counts", "--spp 4")
+    assert not study
+
+
+def test_a_write_error_during_a_run_is_one_line(tmp_path, capsys, monkeypatch):
+    """A disk that fills up (or a folder made read-only) under a running study: one line
+    naming the file and the reason, exit 1, not a traceback."""
+    import errno
+    from lowdisc import atomic
+
+    def full(path):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+    real = atomic.replacing
+
+    def replacing(path):
+        if "images" in str(path):
+            full(path)
+        return real(path)
+    monkeypatch.setattr(atomic, "replacing", replacing)
+    code = cli.main(["study", "--parts", "patterns", "--size", "8", "--spp", "4",
+                     "--seeds", "1", "--repeats", "1", "--samplers", "sobol",
+                     "--scenes", "zoneplate", "--quiet", "--out", str(tmp_path / "s")])
+    err = capsys.readouterr().err.strip()
+    assert code == 1, err
+    assert len(err.splitlines()) == 1 and err.startswith("lowdisc: error: cannot write or "
+                                                         "read "), err
+    assert "images" in err and "No space left on device" in err, err
+
+
 @pytest.mark.parametrize("args,needle", [
     (["--workers", "0"], "--workers must be at least 1"),
     (["--jit-threads", "0"], "--jit-threads must be at least 1"),
@@ -178,7 +210,10 @@ def test_sequences_refuses_a_bad_points_backend_in_one_line(tmp_path, capsys, mo
     (["--parts", "tables", "--seeds", "3"], "--seeds applies to"),
     (["--parts", "adaptive", "--repeats", "3"], "--repeats applies to"),
     (["--parts", "adaptive", "--spp", "12"], "the adaptive part renders 4 replicates"),
-    (["--spp", "4"], "the adaptive part renders 4 replicates"),
+    # (every part runs: the curves part, first in run order, needs two counts too)
+    (["--spp", "4"], "the curves part needs at least two sample counts"),
+    (["--parts", "patterns,adaptive", "--spp", "4"],
+     "the adaptive part renders 4 replicates"),
     (["--parts", "tables", "--samplers", "sobol,stratified"], "--samplers names stratified"),
     (["--parts", "lights", "--scenes", "cornell_box,zoneplate"], "--scenes names zoneplate"),
 ])

@@ -168,11 +168,24 @@ def test_killing_a_worker_mid_study_loses_and_duplicates_nothing(serial, tmp_pat
     (["--scheduler", "localhost:8786"], "Dask scheduler address such as tcp://"),
     (["--scheduler", "tcp://127.0.0.1:8786", "--workers", "2"], "give one of them"),
     (["--scheduler", ""], "--scheduler needs a value"),
+    # addresses Dask cannot parse (they had given its traceback, exit 1, and the folder)
+    (["--scheduler", "http://example"], "unknown scheme 'http'"),
+    (["--scheduler", "tcp://:::"], "invalid address ':::'"),
 ])
 def test_bad_cluster_options_exit_2_in_one_line(tmp_path, capsys, variant, extra, needle):
     assert cli.main(study_args(tmp_path / "s", variant, *extra)) == 2
     err = capsys.readouterr().err.strip()
     assert needle in err and len(err.splitlines()) == 1, err
+    assert not (tmp_path / "s").exists()                   # nothing written
+
+
+def test_a_bad_scheduler_in_the_environment_is_one_line(tmp_path, capsys, variant,
+                                                        monkeypatch):
+    monkeypatch.setenv("LOWDISC_SCHEDULER", "http://x")
+    assert cli.main(study_args(tmp_path / "s", variant)) == 2
+    err = capsys.readouterr().err.strip()
+    assert "$LOWDISC_SCHEDULER takes a Dask scheduler address" in err, err
+    assert len(err.splitlines()) == 1 and not (tmp_path / "s").exists()
     assert not (tmp_path / "s" / "rows").exists() or not list((tmp_path / "s" / "rows").iterdir())
 
 

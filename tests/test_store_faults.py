@@ -180,7 +180,9 @@ def test_report_skips_a_preview_whose_image_is_gone(study, capfd):
 
 def test_store_errors_name_the_file_in_one_line(tmp_path):
     st = store.ResultStore(tmp_path)
-    st.put("a", [{"x": 1}])
+    st.put("a", [{"x": 1, "job": "a", "protocol": store.STORE_PROTOCOL,
+                  "timing_group": "a", "timing_run": "r"}])
+    assert st.check("a") is None
     (tmp_path / "rows" / "a.json").write_text('[{"x": 1}')
     with pytest.raises(store.StoreError, match=r"^rows/a\.json is not valid JSON"):
         st.get("a")
@@ -326,15 +328,66 @@ def test_a_killed_study_resumes_and_its_temporaries_go(tmp_path, variant, capsys
     assert not list(tmp_path.rglob("*.part"))
 
 
+def _runs_per_group(out):
+    runs = {}
+    for row in results(out):
+        runs.setdefault(row["timing_group"], set()).add(row["timing_run"])
+    return runs
+
+
 def test_two_studies_into_one_folder_at_once(tmp_path, variant, capsys):
+    """The second run waits for the first (the folder's lock) and then keeps what it
+    finished: the jobs are done once, every timing group from one run. (Unlocked, both
+    runs did every job and groups ended up with rows of both.)"""
     args = _cli_study(tmp_path, variant, "sobol,independent")       # 4 jobs
     procs = [_start(args), _start(args)]
+    ran = 0
     for proc in procs:
         out, err = proc.communicate(timeout=300)
-        assert proc.returncode == 0 and err == "", err
+        assert proc.returncode == 0, err
+        assert err in ("", ) or re.fullmatch(
+            r"lowdisc: waiting for the study running into .* \(process \d+\) to finish; "
+            r"then the jobs it finished are kept\n", err), err
+        ran += int(re.search(r"(\d+) jobs run", out).group(1))
+    assert ran == 4                                        # not 8: no job done twice
     assert not list(tmp_path.rglob("*.part"))
+    assert all(len(r) == 1 for r in _runs_per_group(tmp_path).values())
     ran, skipped, err = _resume(args, capsys)
     assert (ran, skipped, err) == (0, 4, "")
+
+
+def test_a_group_with_rows_of_several_runs_is_redone_whole(tmp_path, variant, capsys):
+    """Run sobol + independent, then sobol + halton (which redoes sobol's group, sobol
+    included), then sobol + independent again: sobol's row is the second run's,
+    independent's the first's, so the group is redone whole, with a note, and its times
+    come from one run again."""
+    from lowdisc import cli
+    for samplers in ("sobol,independent", "sobol,halton"):
+        assert cli.main(_cli_study(tmp_path, variant, samplers)) == 0
+    ran, skipped, err = _resume(_cli_study(tmp_path, variant, "sobol,independent"), capsys)
+    assert ran == 2 and skipped == 2, (ran, skipped, err)      # the render group, whole
+    assert "whole: its rows come from 2 runs of the group" in err, err
+    assert all(len(r) == 1 for r in _runs_per_group(tmp_path).values())
+    ran, skipped, err = _resume(_cli_study(tmp_path, variant, "sobol,independent"), capsys)
+    assert (ran, skipped, err) == (0, 4, "")
+
+
+def test_a_row_file_of_another_job_or_without_identity_is_redone(study, variant, capfd):
+    """A row file copied over another job's, or one whose rows lack the keys the runner
+    writes, is not that job's result: redone, naming the file (it had been kept, and
+    the report showed the other job's numbers under this job's name)."""
+    jid, _ = sobol_render(study)
+    other = next(p for p in sorted((study / "rows").glob("render-independent-*.json")))
+    shutil.copy(other, study / "rows" / f"{jid}.json")
+    assert store.ResultStore(study).check(jid) == \
+        f"rows/{jid}.json holds rows of job {other.stem!r}, not of {jid}"
+    counts, err = rerun(study, variant, capfd)
+    assert counts["ran"] >= 1 and any(f"rows/{jid}.json holds rows of job" in e for e in err)
+    (study / "rows" / f"{jid}.json").write_text("[{}]")
+    assert store.ResultStore(study).check(jid) == f"rows/{jid}.json holds a row without 'job'"
+    counts, err = rerun(study, variant, capfd)
+    assert counts["ran"] >= 1
+    assert [r["sampler"] for r in results(study) if r["job"] == jid] == ["sobol"]
 
 
 def test_rows_of_another_protocol_are_not_reused(study, template, variant, capfd,

@@ -73,8 +73,10 @@ def test_half_written_row_is_not_finished(tmp_path):
     jid = store.job_id(kind="render", scene="x", sampler="y")
     (tmp_path / "rows" / f".{jid}.json.abc.part").write_text("{ half")
     assert not st.done(jid)
-    st.put(jid, [{"a": 1}])
-    assert st.done(jid) and st.get(jid) == [{"a": 1}]
+    row = {"a": 1, "job": jid, "protocol": store.STORE_PROTOCOL, "timing_group": jid,
+           "timing_run": "r"}
+    st.put(jid, [row])
+    assert st.done(jid) and st.get(jid) == [row]
 
 
 def test_job_ids_are_stable_and_distinct():

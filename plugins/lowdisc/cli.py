@@ -230,9 +230,8 @@ def _cluster_options(args) -> dict:
     source, scheduler = "--scheduler", _text(args.scheduler, "--scheduler")
     if scheduler is None and os.environ.get(ENV_VAR, "").strip():
         source, scheduler = f"${ENV_VAR}", os.environ[ENV_VAR].strip()
-    if scheduler is not None and "://" not in scheduler:
-        raise UsageError(f"{source} takes a Dask scheduler address such as "
-                         f"tcp://host:8786, got {scheduler!r}")
+    if scheduler is not None:
+        _check_scheduler_address(scheduler, source)
     workers = args.workers
     if workers is not None:
         _bounded(workers, "--workers", 1, MAX_WORKERS, "worker processes of a LocalCluster")
@@ -249,6 +248,29 @@ def _cluster_options(args) -> dict:
             raise UsageError(f"{'--workers' if workers else source} needs dask.distributed, "
                              "which is not installed: run `./run setup`") from None
     return {"scheduler": scheduler, "workers": workers, "jit_threads": args.jit_threads}
+
+
+def _check_scheduler_address(address: str, source: str) -> None:
+    """UsageError unless ``address`` is one Dask can parse: a known scheme, and for tcp
+    and tls a host (IPv6 in brackets) with an optional port."""
+    usage = (f"{source} takes a Dask scheduler address such as tcp://host:8786, got "
+             f"{address!r}")
+    if "://" not in address:
+        raise UsageError(usage)
+    try:
+        from distributed.comm import registry
+        from distributed.comm.addressing import parse_address, parse_host_port
+    except ImportError:
+        return                             # the caller says dask.distributed is missing
+    try:
+        scheme, location = parse_address(address, strict=True)
+        if scheme not in registry.backends:
+            raise ValueError(f"unknown scheme {scheme!r} (Dask knows "
+                             f"{', '.join(sorted(registry.backends))})")
+        if scheme in ("tcp", "tls"):
+            parse_host_port(location, default_port=8786)
+    except ValueError as err:
+        raise UsageError(f"{usage}: {err}") from None
 
 
 def _study_config(args):
@@ -542,6 +564,13 @@ def main(argv=None) -> int:
         from .variants import VariantError
         if isinstance(err, (StoreError, ImageError, ClusterError)):   # one line says it
             print(f"lowdisc: error: {err}", file=sys.stderr)
+            return 1
+        if isinstance(err, OSError):
+            # a disk that fills, a folder made read-only under a running study (the jobs
+            # finished before are kept: rerun once it is mended)
+            where = f" {err.filename}" if err.filename else ""
+            print(f"lowdisc: error: cannot write or read{where}: {err.strerror or err}",
+                  file=sys.stderr)
             return 1
         if not isinstance(err, VariantError):
             raise

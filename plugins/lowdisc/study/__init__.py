@@ -54,12 +54,21 @@ def run_study(config: StudyConfig, out_dir: Path, variant: str | None = None,
     ``workers`` (a LocalCluster of that many processes) send each timing group to a Dask
     worker instead (``lowdisc.study.distributed``). ``jit_threads``: Dr.Jit's thread count
     in every process that renders (default: Dr.Jit's own, every core; a LocalCluster's
-    workers share the cores out).
+    workers share the cores out). One run at a time per folder: a second run into
+    ``out_dir`` waits for the first (``ResultStore.lock``), then keeps what it finished.
     """
-    from .. import variants
     out_dir = Path(out_dir)
     store = ResultStore(out_dir)
     store.check_writable()
+    with store.lock(note=lambda message: print(message, file=sys.stderr)):
+        return _run_locked(config, out_dir, store, variant, progress, scheduler, workers,
+                           jit_threads)
+
+
+def _run_locked(config, out_dir, store, variant, progress, scheduler, workers,
+                jit_threads) -> dict:
+    """``run_study`` once it holds the study directory's lock."""
+    from .. import variants
     removed = [str(p.relative_to(out_dir)) for p in store.remove_stale_temporaries()]
     if removed:
         shown = ", ".join(removed[:3]) + (f" and {len(removed) - 3} more" if removed[3:] else "")

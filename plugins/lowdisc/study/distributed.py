@@ -262,7 +262,7 @@ class Cluster:
         if self.scheduler:
             try:
                 self.client = Client(self.scheduler, timeout="20s")
-            except (OSError, TimeoutError) as err:
+            except (OSError, TimeoutError, ValueError) as err:   # ValueError: the address
                 raise ClusterError(f"cannot reach the Dask scheduler at {self.scheduler}: "
                                    f"{err}") from None
         else:

@@ -16,8 +16,9 @@ executor: a group runs whole, in one process, its jobs in a seeded shuffled orde
 neighbour), and each of its rows records the group, the group's run (``timing_run``, a
 fresh token per run of the group) and where it ran (``lowdisc.timing.machine``: host,
 CPU or GPU, Dr.Jit threads). A group of which only some jobs are finished (a run
-interrupted inside it) is redone whole on resume, so that the times of a group always
-come from one run. A job without a group is compared with no other and forms its own.
+interrupted inside it), or whose rows come from several runs (a run with other samplers
+into the same folder redid some of its jobs), is redone whole on resume, so that the
+times of a group always come from one run. A job without a group is compared with no other and forms its own.
 
 The executors: ``run_serial`` runs the groups one after another in this process (the
 default); ``lowdisc.study.distributed`` sends each group to a Dask worker. Either way
@@ -235,7 +236,18 @@ def run_jobs(jobs: list[Job], store: ResultStore, variant_for: Callable[[str], s
         problems = {job.id: store.check(job.id) for job in group.jobs}
         missing = [job for job in group.jobs if problems[job.id] is not None]
         if not missing:
-            skipped += len(group.jobs)
+            runs = set().union(*(store.timing_runs(job.id) for job in group.jobs))
+            if len(runs) == 1:
+                skipped += len(group.jobs)
+                continue
+            # every job kept, but from several runs of the group (its jobs redone by a
+            # study with other samplers into this folder since): its times would be
+            # compared across runs
+            note(f"lowdisc: redoing timing group {group.key!r} whole: its rows come from "
+                 f"{len(runs)} runs of the group (a run with other options into this "
+                 "folder redid some of its jobs), and its times are compared only within "
+                 "one run")
+            todo.append(group)
             continue
         kept = len(group.jobs) - len(missing)
         whole = (f"timing group {group.key!r} whole: its times are compared only within "

@@ -15,17 +15,23 @@ protocol are never taken as this one's. ``collect`` gathers the rows into
 
 A run that is killed can leave the temporary file of the write it was doing
 (``.<name>.<8 characters>.part``, ``atomic.TEMP_NAME``). A run removes such files at its
-start, but only those untouched for ``STALE_TEMP_S`` seconds: two studies may write into
-one folder at once, and the other one's temporary files are in use. A temporary file lives
-for the seconds one write takes, so age tells a live write from a dead one without a lock
-file (which a killed run would leave behind too, and which would need the same test).
+start, but only those untouched for ``STALE_TEMP_S`` seconds (a temporary file lives for
+the seconds one write takes, so age tells a live write from a dead one).
+
+One study runs into a folder at a time (``lock``: an advisory lock on ``LOCK_NAME``, which
+the kernel releases when its process ends, however it ends): a second run started into
+the same folder waits for the first, then keeps what it finished. Two runs at once had
+both done every job and left timing groups whose rows came from both runs. On a file
+system without locks the run says so and goes on unlocked.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import json
+import os
 import time
 from pathlib import Path
 
@@ -52,6 +58,13 @@ STORE_PROTOCOL = 4
 # Age (seconds since last written) past which a temporary file is taken as left by a killed
 # run; far longer than any one write takes.
 STALE_TEMP_S = 600
+
+
+# The study directory's lock file (``ResultStore.lock``).
+LOCK_NAME = ".lowdisc-study.lock"
+
+# Keys every row of a finished job has (the runner adds them): ``get`` checks them.
+ROW_KEYS = ("job", "protocol", "timing_group", "timing_run")
 
 
 class StoreError(ValueError):
@@ -112,6 +125,39 @@ class ResultStore:
                 continue
         return removed
 
+    @contextlib.contextmanager
+    def lock(self, note=None):
+        """Hold the study directory's lock while the block runs. If another run holds
+        it, ``note(message)`` says so (naming its process) and the call waits for it;
+        where the file system cannot lock, ``note`` says that and the block runs
+        unlocked. ``check_writable`` first: the folder must exist."""
+        import fcntl
+        say = note or (lambda message: None)
+        path = self.root / LOCK_NAME
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
+                say(f"lowdisc: waiting for the study running into {self.root} (process "
+                    f"{holder}) to finish; then the jobs it finished are kept")
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            except OSError as err:
+                say(f"lowdisc: note: cannot lock {path} ({err.strerror or err}); do not run "
+                    "two studies into this folder at once")
+                yield self
+                return
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            yield self
+        finally:
+            os.close(fd)                      # releases the lock
+
+    def timing_runs(self, jid: str) -> set:
+        """The runs (``timing_run`` tokens) the rows of finished job ``jid`` come from."""
+        return {row["timing_run"] for row in self.get(jid)}
+
     def row_path(self, jid: str) -> Path:
         return self.rows_dir / f"{jid}.json"
 
@@ -142,6 +188,17 @@ class ResultStore:
             raise StoreError(f"{rel} holds no rows")
         if not all(isinstance(row, dict) for row in rows):
             raise StoreError(f"{rel} holds an entry that is not a row")
+        # rows say whose they are (the runner writes ROW_KEYS into each):
+        # a file copied over another, or edited down, is not this job's
+        for row in rows:
+            missing = [key for key in ROW_KEYS if key not in row]
+            if missing:
+                raise StoreError(f"{rel} holds a row without {missing[0]!r}")
+            if row["job"] != jid:
+                raise StoreError(f"{rel} holds rows of job {row['job']!r}, not of {jid}")
+            if row["protocol"] != STORE_PROTOCOL:
+                raise StoreError(f"{rel} holds rows of store protocol {row['protocol']!r}, "
+                                 f"not {STORE_PROTOCOL}")
         return rows
 
     def check(self, jid: str) -> str | None:
