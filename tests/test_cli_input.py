@@ -155,11 +155,16 @@ def test_one_seed_leaves_the_scenes_part_out_unless_named(tmp_path, capsys, stud
             capsys, "the scenes part needs at least 2 seeds")
 
 
-def test_curves_with_one_sample_count_is_refused(tmp_path, capsys, study):
-    # (it had run and written an empty plot and an empty slope table)
+def test_curves_with_one_sample_count_is_refused_or_left_out(tmp_path, capsys, study):
+    # (it had run and written an empty plot and an empty slope table): named, an error;
+    # in the default run, left out with a note, as a part without scenes is
     refused(["study", "--parts", "curves", "--spp", "4", "--size", "8"], tmp_path / "out",
             capsys, "the curves part needs at least two sample counts", "--spp 4")
     assert not study
+    config, err = accepted(["--spp", "8", "--size", "8"], tmp_path / "out2", capsys, study)
+    assert "curves" not in config.parts and "patterns" in config.parts
+    assert "lowdisc: note: leaving out the curves part: the curves part needs at least " \
+        "two sample counts" in err, err
 
 
 def test_a_write_error_during_a_run_is_one_line(tmp_path, capsys, monkeypatch):
@@ -210,10 +215,7 @@ def test_sequences_refuses_a_bad_points_backend_in_one_line(tmp_path, capsys, mo
     (["--parts", "tables", "--seeds", "3"], "--seeds applies to"),
     (["--parts", "adaptive", "--repeats", "3"], "--repeats applies to"),
     (["--parts", "adaptive", "--spp", "12"], "the adaptive part renders 4 replicates"),
-    # (every part runs: the curves part, first in run order, needs two counts too)
-    (["--spp", "4"], "the curves part needs at least two sample counts"),
-    (["--parts", "patterns,adaptive", "--spp", "4"],
-     "the adaptive part renders 4 replicates"),
+    (["--spp", "4"], "the adaptive part renders 4 replicates"),
     (["--parts", "tables", "--samplers", "sobol,stratified"], "--samplers names stratified"),
     (["--parts", "lights", "--scenes", "cornell_box,zoneplate"], "--scenes names zoneplate"),
 ])

@@ -292,27 +292,28 @@ def test_path_tracer_depth8_unbiased(kind):
 def test_samples_inside_a_symbolic_loop_equal_those_outside(kind, scramble):
     """Outside loops the sampler passes the dimension pair to the sequence as a constant;
     inside a symbolic loop (a path tracer's bounce loop) as a JIT counter. Both must give
-    the same samples: draw pairs 1..3 in a dr.while_loop and compare."""
-    spp, pixels = 16, 4
+    the same samples: draw pairs 1..9 in a dr.while_loop and compare (sobol's 8d layout
+    has four pairs per block: pairs 4..9 reach blocks 1 and 2 from inside the loop)."""
+    spp, pixels, drawn = 16, 4, 9
     s = load(kind, sample_count=spp, scramble=scramble)
-    outside = pixel_pairs(s, pixels, 4)
+    outside = pixel_pairs(s, pixels, drawn + 1)
     s.set_samples_per_wavefront(spp)
     s.seed(0, pixels * spp)
     first = s.next_2d()
-    acc = [mi.Float(0.0) for _ in range(6)]
+    acc = [mi.Float(0.0) for _ in range(2 * drawn)]
     i = mi.UInt32(0)
 
     def body(i, s, *acc):
         p = s.next_2d()
         acc = list(acc)
-        for k in range(3):
+        for k in range(drawn):
             on = i == k
             acc[2 * k] = dr.select(on, p.x, acc[2 * k])
             acc[2 * k + 1] = dr.select(on, p.y, acc[2 * k + 1])
         return (i + 1, s, *acc)
 
-    i, s, *acc = dr.while_loop((i, s, *acc), lambda i, s, *a: i < 3, body)
-    inside = np.stack([np.array(a) for a in acc], -1).reshape(pixels, spp, 3, 2)
+    i, s, *acc = dr.while_loop((i, s, *acc), lambda i, s, *a: i < drawn, body)
+    inside = np.stack([np.array(a) for a in acc], -1).reshape(pixels, spp, drawn, 2)
     assert np.array_equal(np.array(first.x).reshape(pixels, spp), outside[:, :, 0, 0])
     assert np.array_equal(inside, outside[:, :, 1:, :])
 

@@ -356,6 +356,31 @@ def test_two_studies_into_one_folder_at_once(tmp_path, variant, capsys):
     assert (ran, skipped, err) == (0, 4, "")
 
 
+def test_a_lock_file_another_user_made_is_locked_read_only(tmp_path, monkeypatch):
+    """In a shared folder the lock file may be another user's (mode 0644): the lock is
+    then taken on a read-only descriptor, and it still excludes a second holder."""
+    import fcntl
+    st = store.ResultStore(tmp_path)
+    st.check_writable()
+    (tmp_path / store.LOCK_NAME).write_text("")
+    real = os.open
+
+    def refusing(path, flags, *args):
+        if str(path).endswith(store.LOCK_NAME) and flags & os.O_RDWR:
+            raise PermissionError(13, "Permission denied", str(path))
+        return real(path, flags, *args)
+    monkeypatch.setattr(store.os, "open", refusing)
+    notes = []
+    with st.lock(notes.append):
+        other = real(tmp_path / store.LOCK_NAME, os.O_RDONLY)
+        try:
+            with pytest.raises(BlockingIOError):
+                fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        finally:
+            os.close(other)
+    assert notes == []
+
+
 def test_a_group_with_rows_of_several_runs_is_redone_whole(tmp_path, variant, capsys):
     """Run sobol + independent, then sobol + halton (which redoes sobol's group, sobol
     included), then sobol + independent again: sobol's row is the second run's,

@@ -56,6 +56,7 @@ discrepancy is computed (the patterns part's --spp, sequences' --n, --plot-n) at
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 from pathlib import Path
 
@@ -306,13 +307,15 @@ def _study_config(args):
     if args.repeats is not None:
         config.repeats = _bounded(args.repeats, "--repeats", 1, MAX_REPEATS,
                                   "timed renders per configuration; the paper's size has 5")
-    _keep_runnable_parts(config, args)
+    notes = _keep_runnable_parts(config, args)
     _check_all_used(config, args)
     for option, parts in _option_parts().items():
         if getattr(args, option[2:]) is not None and not set(parts) & set(config.parts):
             raise UsageError(f"{option} applies to the {', '.join(parts)} parts, not to "
                              f"--parts {','.join(config.parts)}")
     _check_renders(config)
+    for note in notes:               # said once the run is sure to go ahead
+        print(note, file=sys.stderr)
     return config
 
 
@@ -344,15 +347,19 @@ def _selection(config, part: str) -> tuple[tuple, tuple]:
     return registry()[part].selection(config)
 
 
-def _keep_runnable_parts(config, args) -> None:
-    """A part left without a scene or sampler is an error if --parts names it, else it is
-    left out with a note."""
+def _keep_runnable_parts(config, args) -> list[str]:
+    """A part left without a scene or sampler (or ``Part.unrunnable``) is an error if
+    --parts names it, else it is left out; returns the notes that say so."""
     from .study.parts import runnable
     from .study.specs import BY_LABEL
+    from .study.parts import registry
     reasons = {}
     for part in config.parts:
         scenes, samplers = _selection(config, part)
-        if not scenes:
+        why = registry()[part].unrunnable
+        if why is not None and why(config):
+            reasons[part] = why(config)
+        elif not scenes:
             reasons[part] = (f"--scenes {args.scenes} names no scene the {part} part "
                              f"renders ({', '.join(_part_scenes(part))})")
         elif not samplers:
@@ -363,9 +370,9 @@ def _keep_runnable_parts(config, args) -> None:
     kept = tuple(p for p in config.parts if p not in reasons)
     if not kept:
         raise UsageError("no part of the study has anything to run: " + "; ".join(reasons.values()))
-    for part, reason in reasons.items():
-        print(f"lowdisc: note: leaving out the {part} part: {reason}", file=sys.stderr)
     config.parts = kept
+    return [f"lowdisc: note: leaving out the {part} part: {reason}"
+            for part, reason in reasons.items()]
 
 
 def _check_all_used(config, args) -> None:
@@ -550,6 +557,13 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+# The file-system errors ``main`` reports in one line: no space or quota, a read-only
+# file system, a permission refused, an I/O error.
+WRITE_ERRNOS = frozenset(getattr(errno, name) for name in
+                         ("ENOSPC", "EDQUOT", "EROFS", "EACCES", "EPERM", "EIO")
+                         if hasattr(errno, name))
+
+
 def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
@@ -565,9 +579,10 @@ def main(argv=None) -> int:
         if isinstance(err, (StoreError, ImageError, ClusterError)):   # one line says it
             print(f"lowdisc: error: {err}", file=sys.stderr)
             return 1
-        if isinstance(err, OSError):
+        if isinstance(err, OSError) and err.errno in WRITE_ERRNOS:
             # a disk that fills, a folder made read-only under a running study (the jobs
-            # finished before are kept: rerun once it is mended)
+            # finished before are kept: rerun once it is mended); other OSErrors (a Dask
+            # connection closed, a bug) keep their traceback
             where = f" {err.filename}" if err.filename else ""
             print(f"lowdisc: error: cannot write or read{where}: {err.strerror or err}",
                   file=sys.stderr)

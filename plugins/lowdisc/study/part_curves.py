@@ -84,17 +84,18 @@ def report(doc, config, rows, out_dir) -> list[str]:
     return []
 
 
-def _check(config) -> None:
+def _nothing_to_fit(config) -> str | None:
     """The curves fit lines through several counts: one count leaves nothing to fit."""
     if len(set(config.curve_spp)) < 2:
-        raise ValueError(
-            f"the curves part needs at least two sample counts (e.g. --spp 4,16,64): its "
-            f"slopes and equal-time budgets fit each sampler's curve through them; got "
-            f"--spp {','.join(map(str, config.curve_spp))}")
+        return (f"the curves part needs at least two sample counts (e.g. --spp 4,16,64): "
+                f"its slopes and equal-time budgets fit each sampler's curve through them; "
+                f"got --spp {','.join(map(str, config.curve_spp))}")
+    return None
 
 
 PART = Part("curves", render_jobs, report, scenes=patterns.names,
             selection=lambda config: (config.patterns, _samplers(config)),
             renders=lambda config: pattern_renders(config, config.curve_spp, _samplers(config)),
             options=("--seeds", "--repeats"),
-            configure=pattern_configure("curve_samplers", "curve_spp"), check=_check)
+            configure=pattern_configure("curve_samplers", "curve_spp"),
+            unrunnable=_nothing_to_fit)

@@ -39,7 +39,10 @@ class Part:
     share (the patterns, the size) get the same value from both. ``check(config)``:
     raises ValueError, in one line, for a configuration the part cannot run (beyond the
     bounds on its render passes); ``samplers_used(config)``: the samplers it renders,
-    where more than its selection's (default: the selection's).
+    where more than its selection's (default: the selection's). ``unrunnable(config)``:
+    why ``config`` leaves the part nothing to run (one line), or None; the command line
+    treats it as it treats a part without scenes or samplers (an error if --parts names
+    the part, else the part is left out with a note).
     """
     name: str
     jobs: Callable
@@ -51,6 +54,7 @@ class Part:
     configure: Callable | None = None
     check: Callable | None = None
     samplers_used: Callable | None = None
+    unrunnable: Callable | None = None
 
     def used_samplers(self, config) -> tuple:
         if self.samplers_used is not None:

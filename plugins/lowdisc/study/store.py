@@ -134,22 +134,29 @@ class ResultStore:
         import fcntl
         say = note or (lambda message: None)
         path = self.root / LOCK_NAME
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fd, writable = os.open(path, os.O_RDWR | os.O_CREAT, 0o666), True
+        except PermissionError:
+            # another user's lock file in a shared folder: flock works on a read-only
+            # descriptor too (only the holder's process number is not written)
+            fd, writable = os.open(path, os.O_RDONLY), False
         try:
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
-                say(f"lowdisc: waiting for the study running into {self.root} (process "
-                    f"{holder}) to finish; then the jobs it finished are kept")
-                fcntl.flock(fd, fcntl.LOCK_EX)
-            except OSError as err:
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except BlockingIOError:
+                    holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
+                    say(f"lowdisc: waiting for the study running into {self.root} "
+                        f"(process {holder}) to finish; then the jobs it finished are kept")
+                    fcntl.flock(fd, fcntl.LOCK_EX)
+            except OSError as err:            # e.g. ENOLCK: a file system without locks
                 say(f"lowdisc: note: cannot lock {path} ({err.strerror or err}); do not run "
                     "two studies into this folder at once")
                 yield self
                 return
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            if writable:
+                os.ftruncate(fd, 0)
+                os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
             yield self
         finally:
             os.close(fd)                      # releases the lock
