@@ -190,3 +190,34 @@ def test_sheared_rectangle_error_names_the_shape_and_the_fix():
         text = " ".join(exception_messages(info.value))
         assert "'slanted'" in text and "sheared" in text and "light_sampling='area'" in text, \
             text
+
+
+@pytest.mark.parametrize("mode", SHAPE_MODES)
+def test_vertex_normals_that_turn_across_a_light_are_interpolated(tmp_path, mode):
+    """A square light whose vertex normals face down along one edge and up along the
+    other: Mitsuba's shading normal turns across it, so only part of it lights the
+    floor. Light samples alone (the interpolated normal at each sampled point) match
+    Mitsuba's BSDF samples alone (its own shading normal at each hit); with the face
+    normal alone they would light the floor from the whole square or from none of it."""
+    use_variant(jit_variant("rgb"))
+    mesh = mi.Mesh("turning", 4, 2, has_vertex_normals=True)
+    params = mi.traverse(mesh)
+    params["vertex_positions"] = mi.Float(np.array(
+        [[-.5, -.5, 1], [.5, -.5, 1], [.5, .5, 1], [-.5, .5, 1]], dtype=np.float32).ravel())
+    params["faces"] = mi.UInt32(np.array([[0, 2, 1], [0, 3, 2]], dtype=np.uint32).ravel())
+    # down at y = -0.5, tilted up at y = +0.5: the sign changes part-way across
+    down, up = [0, 0, -1], [0, 0.6, 0.8]
+    params["vertex_normals"] = mi.Float(np.array([down, down, up, up],
+                                                 dtype=np.float32).ravel())
+    params.update()
+    path = tmp_path / "turning.ply"
+    mesh.write_ply(str(path))
+    light = {"type": "ply", "filename": str(path), "face_normals": False,
+             "emitter": {"type": "area", "radiance": 3.0}}
+    ours, theirs = assert_matches_direct(
+        light, {"light_sampling": mode, "bsdf_samples": 0}, seeds=12,
+        direct={"emitter_samples": 0, "bsdf_samples": 4})
+    whole = image_means(small_scene({"type": "direct"}, rect_light()), 4).mean()
+    unlit = image_means(small_scene({"type": "direct"}, rect_light(
+        mi.ScalarTransform4f().translate([0, 0, 1]).scale(0.5))), 4).mean()
+    assert unlit * 1.05 < theirs < whole * 0.95, (unlit, theirs, whole)

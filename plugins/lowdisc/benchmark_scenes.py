@@ -58,8 +58,8 @@ SCENES = {s.name: s for s in (
 
 # The samplers compared: lowdisc's (sobol in its default layout, 4d, in the 2d and 8d
 # layouts, and with blue-noise error in 2d and 4d, sobol-bn and sobol-4d-bn: ``load``
-# binds their film) and Mitsuba's built-ins, as (label, type, extra properties). sobol-bn is the 2d layout's
-# blue noise, as measured when 2d was the default.
+# binds their film) and Mitsuba's built-ins, as (label, type, extra properties). sobol-bn
+# is the 2d layout's blue noise, as measured when 2d was the default.
 LOWDISC = (("sobol", "sobol", {}), ("sobol-2d", "sobol", {"layout": "2d"}),
            ("sobol-4d", "sobol", {"layout": "4d"}), ("sobol-8d", "sobol", {"layout": "8d"}),
            ("sobol-bn", "sobol", {"layout": "2d", "blue_noise": True}),

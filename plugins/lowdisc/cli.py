@@ -350,15 +350,15 @@ def _selection(config, part: str) -> tuple[tuple, tuple]:
 def _keep_runnable_parts(config, args) -> list[str]:
     """A part left without a scene or sampler (or ``Part.unrunnable``) is an error if
     --parts names it, else it is left out; returns the notes that say so."""
-    from .study.parts import runnable
+    from .study.parts import registry, runnable
     from .study.specs import BY_LABEL
-    from .study.parts import registry
     reasons = {}
     for part in config.parts:
         scenes, samplers = _selection(config, part)
-        why = registry()[part].unrunnable
-        if why is not None and why(config):
-            reasons[part] = why(config)
+        unrunnable = registry()[part].unrunnable
+        why = unrunnable(config) if unrunnable is not None else None
+        if why:
+            reasons[part] = why
         elif not scenes:
             reasons[part] = (f"--scenes {args.scenes} names no scene the {part} part "
                              f"renders ({', '.join(_part_scenes(part))})")

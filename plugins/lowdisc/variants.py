@@ -69,8 +69,8 @@ def check_variant(name: str) -> str:
                 f"while compiling kernels; fix: {LLVM_FIX}")
     if name.startswith("cuda_") and not cuda_works():
         raise VariantError(f"variant {name!r} needs a working CUDA device and driver; "
-                           "none was found (choose an llvm_ad_* variant, or for single renders and tests a "
-                           "scalar_* one)")
+                           "none was found (choose an llvm_ad_* variant, or for single "
+                           "renders and tests a scalar_* one)")
     return name
 
 

@@ -16,8 +16,8 @@ Parameters:
   own emitter sampling (``Scene.sample_emitter_direction``) and works with any emitter,
   in every variant. ``"solid_angle"`` needs a JIT variant and, where it draws light
   samples (``emitter_samples`` > 0), every emitter to be an ``area`` emitter on a triangle
-  mesh or a ``rectangle`` of uniform radiance; a light primitive (one triangle or rectangle) is picked with probability
-  (1 / emitters) x (its area / its emitter's area), then a direction inside it uniformly
+  mesh or a ``rectangle`` of uniform radiance; a light primitive (one triangle or
+  rectangle) is picked with probability (1 / emitters) x (its area / its emitter's area), then a direction inside it uniformly
   in solid angle. Where float32 cannot be trusted (a solid angle outside the measured
   range of ``sampling.spherical_*.solid_angle_trusted``) that primitive is sampled by area
   instead, with the matching density, so the estimator stays unbiased. What the
@@ -307,12 +307,7 @@ def make_integrator_class():
             n0 = self._gather_vec(lights["sn0"], index)
             if not lights["smooth"]:
                 return n0
-            q = point - p0
-            g11, g12, g22 = dr.dot(e1, e1), dr.dot(e1, e2), dr.dot(e2, e2)
-            r1, r2 = dr.dot(q, e1), dr.dot(q, e2)
-            det = g11 * g22 - g12 * g12
-            inv = dr.select(det != 0, 1.0 / dr.select(det != 0, det, 1.0), 0.0)
-            b1, b2 = (g22 * r1 - g12 * r2) * inv, (g11 * r2 - g12 * r1) * inv
+            b1, b2 = light_shapes.plane_coordinates(point - p0, e1, e2)
             n = dr.fma(self._gather_vec(lights["dsn1"], index), b1,
                        dr.fma(self._gather_vec(lights["dsn2"], index), b2, n0))
             return dr.normalize(n)

@@ -131,14 +131,20 @@ class LightShape:
         n = dr.cross(e1, e2)
         along = dr.dot(n, direction)
         t = dr.select(along != 0, dr.dot(n, p0 - x) / dr.select(along != 0, along, 1.0), 0.0)
-        q = x + direction * t - p0
-        # q = s e1 + r e2 in the primitive's plane: the 2 x 2 normal equations
-        g11, g12, g22 = dr.dot(e1, e1), dr.dot(e1, e2), dr.dot(e2, e2)
-        b1, b2 = dr.dot(q, e1), dr.dot(q, e2)
-        det = g11 * g22 - g12 * g12
-        s = (g22 * b1 - g12 * b2) / det
-        r = (g11 * b2 - g12 * b1) / det
+        s, r = plane_coordinates(x + direction * t - p0, e1, e2)
         return (t > 0) & self.inside(s, r, tolerance), t
+
+
+def plane_coordinates(q, e1, e2):
+    """(s, r) with q = s e1 + r e2, for q in the plane of e1 and e2 (Dr.Jit vectors): the
+    2 x 2 normal equations; (0, 0) where e1 and e2 are parallel (a degenerate primitive,
+    which ``hit`` never meets and the light technique never picks)."""
+    import drjit as dr
+    g11, g12, g22 = dr.dot(e1, e1), dr.dot(e1, e2), dr.dot(e2, e2)
+    b1, b2 = dr.dot(q, e1), dr.dot(q, e2)
+    det = g11 * g22 - g12 * g12
+    inv = dr.select(det != 0, 1.0 / dr.select(det != 0, det, 1.0), 0.0)
+    return (g22 * b1 - g12 * b2) * inv, (g11 * b2 - g12 * b1) * inv
 
 
 def mesh_arrays(shape):

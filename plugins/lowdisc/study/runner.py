@@ -18,7 +18,8 @@ fresh token per run of the group) and where it ran (``lowdisc.timing.machine``: 
 CPU or GPU, Dr.Jit threads). A group of which only some jobs are finished (a run
 interrupted inside it), or whose rows come from several runs (a run with other samplers
 into the same folder redid some of its jobs), is redone whole on resume, so that the
-times of a group always come from one run. A job without a group is compared with no other and forms its own.
+times of a group always come from one run. A job without a group is compared with no
+other and forms its own.
 
 The executors: ``run_serial`` runs the groups one after another in this process (the
 default); ``lowdisc.study.distributed`` sends each group to a Dask worker. Either way
