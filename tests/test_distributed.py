@@ -195,6 +195,8 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys, variant, monkeyp
     err = capsys.readouterr().err.strip()
     assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in err, err
     assert len(err.splitlines()) == 1
+    # refused before the output folder is made (it had left an empty rows/ behind)
+    assert not (tmp_path / "s").exists()
 
 
 def test_a_worker_that_cannot_see_the_study_folder_says_so(tmp_path):

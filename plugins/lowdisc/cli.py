@@ -439,11 +439,26 @@ def _check_renders(config) -> None:
 
 
 def _check_writable(out: Path) -> None:
+    """A one-line UsageError unless the study can write into ``out``. The folders the
+    probe makes are removed again (the study makes them once its cluster, if any, is
+    reached: a scheduler that cannot be reached leaves nothing behind)."""
     from .study.store import ResultStore
+    store = ResultStore(out)
+    made = []
+    folder = store.rows_dir
+    while not folder.exists() and folder != folder.parent:
+        made.append(folder)
+        folder = folder.parent
     try:
-        ResultStore(out).check_writable()
+        store.check_writable()
     except OSError as err:
         raise UsageError(str(err)) from None
+    finally:
+        for folder in made:               # deepest first; one a run beside this one
+            try:                          # has filled since is left
+                folder.rmdir()
+            except OSError:
+                break
 
 
 def _check_variant(name: str | None) -> None:

@@ -11,6 +11,7 @@ report section in a ``parts.Part`` record: ``patterns`` (the 2D study, Tables 1-
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from pathlib import Path
 
@@ -58,22 +59,7 @@ def run_study(config: StudyConfig, out_dir: Path, variant: str | None = None,
     ``out_dir`` waits for the first (``ResultStore.lock``), then keeps what it finished.
     """
     out_dir = Path(out_dir)
-    store = ResultStore(out_dir)
-    store.check_writable()
-    with store.lock(note=lambda message: print(message, file=sys.stderr)):
-        return _run_locked(config, out_dir, store, variant, progress, scheduler, workers,
-                           jit_threads)
-
-
-def _run_locked(config, out_dir, store, variant, progress, scheduler, workers,
-                jit_threads) -> dict:
-    """``run_study`` once it holds the study directory's lock."""
     from .. import variants
-    removed = [str(p.relative_to(out_dir)) for p in store.remove_stale_temporaries()]
-    if removed:
-        shown = ", ".join(removed[:3]) + (f" and {len(removed) - 3} more" if removed[3:] else "")
-        print(f"lowdisc: removed {len(removed)} temporary file(s) left by an interrupted run: "
-              f"{shown}", file=sys.stderr)
     chosen = {colour: variants.in_colour(variant, colour) for colour in ("mono", "rgb")}
     scalar = [v for v in chosen.values() if v.startswith("scalar")]
     if scalar:
@@ -81,12 +67,36 @@ def _run_locked(config, out_dir, store, variant, progress, scheduler, workers,
             f"the study needs a JIT variant (llvm_ad_* or cuda_ad_*), not {scalar[0]}: it "
             "reads samplers' wavefronts and renders progressively; scalar variants are for "
             "single renders and tests")
+    with contextlib.ExitStack() as stack:
+        executor = None
+        if scheduler is not None or workers is not None:
+            # the cluster first: a scheduler that cannot be reached is refused before the
+            # output folder is made (it had left an empty rows/ behind)
+            from . import distributed
+            cluster = stack.enter_context(
+                distributed.Cluster(scheduler, workers, jit_threads, chosen["rgb"]))
+            executor = cluster.executor(chosen)
+        store = ResultStore(out_dir)
+        store.check_writable()
+        stack.enter_context(store.lock(note=lambda message: print(message, file=sys.stderr)))
+        return _run_locked(config, out_dir, store, chosen, progress, executor, jit_threads)
+
+
+def _run_locked(config, out_dir, store, chosen, progress, executor, jit_threads) -> dict:
+    """``run_study`` once it holds the study directory's lock (and its cluster, if any:
+    ``executor``)."""
+    from .. import variants
+    removed = [str(p.relative_to(out_dir)) for p in store.remove_stale_temporaries()]
+    if removed:
+        shown = ", ".join(removed[:3]) + (f" and {len(removed) - 3} more" if removed[3:] else "")
+        print(f"lowdisc: removed {len(removed)} temporary file(s) left by an interrupted run: "
+              f"{shown}", file=sys.stderr)
 
     def variant_for(colour: str) -> str:
         return variants.set_variant(chosen[colour])
 
     jobs = build_jobs(config, out_dir, chosen)
-    if scheduler is None and workers is None:
+    if executor is None:
         import drjit as dr
         before = dr.thread_count()
         if jit_threads is not None:
@@ -96,10 +106,7 @@ def _run_locked(config, out_dir, store, variant, progress, scheduler, workers,
         finally:
             dr.set_thread_count(before)
     else:
-        from . import distributed
-        with distributed.Cluster(scheduler, workers, jit_threads, chosen["rgb"]) as cluster:
-            counts = run_jobs(jobs, store, variant_for, progress=progress,
-                              executor=cluster.executor(chosen))
+        counts = run_jobs(jobs, store, variant_for, progress=progress, executor=executor)
     rows = store.collect(jobs=[job.id for job in jobs])
     from . import report
     report.write_report(config, rows, out_dir)
