@@ -19,7 +19,8 @@ The radical inverses Phi_b that Hammersley and Halton share live in ``radical_in
 Two forms of every family, computed by the same code:
 
 - ``points(name, n, dim, scramble, seed)``: the classic n x dim point set (numpy, float64 in
-  [0, 1)), for analysis and tests.
+  [0, 1)), for analysis and tests; ``engine(name, d, ...)`` serves the same points as a
+  ``scipy.stats.qmc.QMCEngine`` (``qmc_engine``).
 - the per-pixel form that the Mitsuba samplers use (``pixel_words`` and its helpers), for
   the families that back a sampler. The contract each module fulfils is
   ``families.PixelForm`` (and ``BaseTable``); what a family claims beyond its functions
@@ -48,6 +49,9 @@ def __getattr__(attr: str):
         return families.names()
     if attr == "SAMPLER_NAMES":
         return families.names(sampler=True)
+    if attr in ("engine", "Engine"):     # imports scipy.stats only when asked for
+        from . import qmc_engine
+        return getattr(qmc_engine, attr)
     raise AttributeError(f"module {__name__!r} has no attribute {attr!r}")
 
 

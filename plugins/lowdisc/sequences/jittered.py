@@ -35,6 +35,7 @@ from .. import validation
 from . import arrays, hashing
 
 SCRAMBLES = ("none",)
+EXTENSIBLE = False   # a point set fixed by N (its grid)
 MAX_POINTS = 1 << 30
 ASPECT_WARNING = 4  # warn when a non-square N forces cols > ASPECT_WARNING * rows
 

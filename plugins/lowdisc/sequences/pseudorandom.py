@@ -22,6 +22,7 @@ from .. import validation
 from . import arrays, hashing
 
 SCRAMBLES = ("none",)
+EXTENSIBLE = True    # a sequence: values start.. follow the first start (lowdisc.sequences.engine)
 MAX_POINTS = 1 << 32
 
 
@@ -37,32 +38,38 @@ def words(index, dim, seed=0):
     return hashing.hash_words(seed, index, dim)
 
 
-def point_columns(n: int, dim: int = 2, scramble: str = "none", seed: int = 0):
+def point_columns(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+                  start: int = 0):
     """``(n, columns)``: the arguments of ``points`` validated, and ``columns(i, seed)``,
-    the ``dim`` word columns of values i (numpy or Dr.Jit word arrays; seed an int or a
-    word of the same kind): the code ``points`` runs on numpy and the Dr.Jit backend
-    (``sequences.backends``) as a kernel."""
+    the ``dim`` word columns of values ``start + i`` (numpy or Dr.Jit word arrays; seed an
+    int or a word of the same kind): the code ``points`` runs on numpy and the Dr.Jit
+    backend (``sequences.backends``) as a kernel."""
     if scramble not in SCRAMBLES:
         raise ValueError(f"scramble must be 'none' for the random sequence (its values are "
                          f"already random; change seed instead), got {scramble!r}")
     n = validation.check_int(n, "n", 0, MAX_POINTS, " (at most 2^32)")
     dim = validation.check_int(dim, "dim", 1)
+    start = validation.check_int(start, "start", 0, MAX_POINTS - n,
+                                 f" (the values are indexed by one word: n = {n})")
     _check_seed(seed)
 
     def columns(index, seed):
+        if start:
+            index = index + start
         per_index = hashing.hash_words(seed, index)  # shared by every dimension
         return [hashing.hash_combine(per_index, hashing.word(d, like=per_index))
                 for d in range(dim)]
     return n, columns
 
 
-def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0) -> np.ndarray:
-    """Values 0..n-1 of dimensions 0..dim-1 under ``seed``, float64 in [0, 1).
+def points(n: int, dim: int = 2, scramble: str = "none", seed: int = 0, *,
+           start: int = 0) -> np.ndarray:
+    """Values start..start+n-1 of dimensions 0..dim-1 under ``seed``, float64 in [0, 1).
 
     Row i, column d is ``words(i, d, seed) / 2^32``. ``scramble`` must be ``"none"``: the
     values are already random; ``seed`` (an integer, used modulo 2^32) selects the stream.
     """
-    n, columns = point_columns(n, dim, scramble, seed)
+    n, columns = point_columns(n, dim, scramble, seed, start=start)
     index = np.arange(n, dtype=np.uint64).astype(np.uint32)
     w = np.empty((n, dim), dtype=np.uint32)
     for d, col in enumerate(columns(index, _check_seed(seed))):
