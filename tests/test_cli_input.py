@@ -205,6 +205,37 @@ def test_cluster_options_are_checked_before_anything_is_written(tmp_path, capsys
     assert not study
 
 
+def test_an_output_folder_that_cannot_be_searched_is_one_line(tmp_path, capsys, study,
+                                                            monkeypatch):
+    # (a folder without search permission; tests may run as root, who has every
+    # permission, so the file system's refusal is simulated)
+    import pathlib
+    locked = tmp_path / "locked"
+    real = pathlib.Path.exists
+
+    def exists(self, *args, **kwargs):
+        if locked in self.parents:
+            raise PermissionError(13, "Permission denied", str(self))
+        return real(self, *args, **kwargs)
+    monkeypatch.setattr(pathlib.Path, "exists", exists)
+    code = cli.main(["study", "--parts", "patterns", "--size", "8", "--out",
+                     str(locked / "out")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "is not writable: Permission denied" in err, err
+    assert not study
+
+
+def test_a_missing_output_folder_is_checked_without_being_made(tmp_path, capsys, study):
+    out = tmp_path / "a" / "b"
+    assert cli.main(["study", "--parts", "patterns", "--size", "8", "--out", str(out)]) == 0
+    assert len(study) == 1 and not (tmp_path / "a").exists()   # the study makes it
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    refused(["study", "--parts", "patterns", "--size", "8"], blocked / "sub", capsys,
+            f"{blocked} is not a directory")
+
+
 def test_sequences_refuses_a_bad_points_backend_in_one_line(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("LOWDISC_POINTS_BACKEND", "gpu")
     refused(["sequences", "--n", "4", "--plot-n", "4"], tmp_path / "out", capsys,

@@ -191,12 +191,13 @@ def test_a_bad_scheduler_in_the_environment_is_one_line(tmp_path, capsys, varian
 
 def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys, variant, monkeypatch):
     monkeypatch.setenv("LOWDISC_SCHEDULER", "tcp://127.0.0.1:9")     # nothing listens there
-    assert cli.main(study_args(tmp_path / "s", variant)) == 1
+    assert cli.main(study_args(tmp_path / "new" / "s", variant)) == 1
     err = capsys.readouterr().err.strip()
     assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in err, err
     assert len(err.splitlines()) == 1
-    # refused before the output folder is made (it had left an empty rows/ behind)
-    assert not (tmp_path / "s").exists()
+    # refused before the output folder (and its missing parent) is made: it had left an
+    # empty rows/ behind
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_worker_that_cannot_see_the_study_folder_says_so(tmp_path):

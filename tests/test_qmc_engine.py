@@ -80,10 +80,20 @@ def test_a_point_set_is_drawn_whole_and_anew(name):
 @pytest.mark.parametrize("name", ["lattice", "hammersley"])
 def test_an_unrandomised_point_set_refuses_to_repeat_itself(name):
     e = sequences.engine(name, 2, scramble="none")
+    assert e.random(0).shape == (0, 2)                 # no draw
     np.testing.assert_array_equal(e.random(32), sequences.points(name, 32, 2, "none"))
-    with pytest.raises(ValueError, match="a second draw would repeat the first"):
+    # another size is another set
+    np.testing.assert_array_equal(e.random(64), sequences.points(name, 64, 2, "none"))
+    with pytest.raises(ValueError, match="a second draw of that size would repeat the first"):
         e.random(32)
     np.testing.assert_array_equal(e.reset().random(32), sequences.points(name, 32, 2, "none"))
+
+
+def test_jittered_draws_anew_without_a_scramble():
+    e = sequences.engine("jittered", 2, seed=1)
+    e.random(0)
+    first, second = e.random(16), e.random(16)
+    assert not np.array_equal(first, second)
 
 
 def test_random_base2_keeps_a_sequence_at_powers_of_two():
@@ -94,6 +104,9 @@ def test_random_base2_keeps_a_sequence_at_powers_of_two():
     with pytest.raises(ValueError, match="make 21, not a power of 2"):
         e.random_base2(2)
     assert sequences.engine("lattice", 2, seed=1).random_base2(4).shape == (16, 2)
+    halton = sequences.engine("halton", 2, seed=1)      # no nets to keep: any total
+    halton.random(3)
+    assert halton.random_base2(2).shape == (4, 2)
     with pytest.raises(ValueError, match="m must be"):
         e.random_base2(40)
 
@@ -138,6 +151,12 @@ def test_seeds():
     ({"start": 3}, "use fast_forward"),
     ({"backend": "gpu"}, "backend"),
     ({"d": 100000}, "dim must be"),
+    ({"order": "bogus"}, "order must be"),
+    ({"shuffle": "yes"}, "shuffle must be"),
+    ({"bits": 30}, "takes no option 'bits'; its options: shuffle, order"),
+    ({"optimization": "random-cd"}, "optimization is not offered"),
+    ({"seed": 1, "rng": 1}, "not both"),
+    ({"name": "gfsr", "trinomial": "bogus"}, "trinomial"),
 ])
 def test_bad_input_names_the_parameter(kwargs, needle):
     kwargs = {"name": "sobol", "d": 2, "seed": 0, **kwargs}
@@ -150,3 +169,30 @@ def test_bad_counts_name_the_parameter():
     for call in (lambda: e.fast_forward(-1), lambda: e.random(-1), lambda: e.random(2.5)):
         with pytest.raises(ValueError, match="n must be"):
             call()
+    with pytest.raises(ValueError, match="workers must be"):
+        e.random(4, workers=0)
+
+
+@pytest.mark.parametrize("name", ["sobol", "halton", "random"])
+def test_a_sequence_refuses_to_run_past_its_end(name):
+    e = sequences.engine(name, 2, seed=0)
+    with pytest.raises(ValueError, match=rf"fast_forward\(8589934592\): {name} has no point"):
+        e.fast_forward(2**33)
+    assert e.num_generated == 0
+    e.fast_forward(2**32 - 1)                          # the last point is there
+    assert e.random(1).shape == (1, 2)
+    with pytest.raises(ValueError, match=rf"{name}: points 4294967296\.\.4294967296 are past"):
+        e.random(1)
+
+
+def test_scipy_style_arguments():
+    assert sequences.engine("sobol", 2, scramble=True, seed=0).scramble == "owen"
+    assert sequences.engine("sobol", 2, scramble=False, seed=0).scramble == "none"
+    a = sequences.engine("sobol", 2, rng=np.random.default_rng(4))
+    b = sequences.engine("sobol", 2, seed=np.random.default_rng(4))
+    assert a.seed == b.seed
+    # a lattice generator is checked against each draw's size
+    e = sequences.engine("lattice", 2, seed=0, generator=5)
+    assert e.random(16).shape == (16, 2)
+    with pytest.raises(ValueError, match="generator"):
+        e.random(4)

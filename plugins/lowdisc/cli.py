@@ -125,8 +125,12 @@ def _out_dir(text: str, option: str = "--out") -> Path:
     """An output directory: given, and not an existing file (writability is checked last,
     as it creates the directory)."""
     out = Path(_text(text, option))
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"{option} {out} is a file, not a directory")
+    try:
+        if out.exists() and not out.is_dir():
+            raise UsageError(f"{option} {out} is a file, not a directory")
+    except OSError as err:        # e.g. a parent folder without search permission
+        raise UsageError(f"output directory {out} is not writable: "
+                         f"{err.strerror or err}") from None
     return out
 
 
@@ -439,26 +443,27 @@ def _check_renders(config) -> None:
 
 
 def _check_writable(out: Path) -> None:
-    """A one-line UsageError unless the study can write into ``out``. The folders the
-    probe makes are removed again (the study makes them once its cluster, if any, is
-    reached: a scheduler that cannot be reached leaves nothing behind)."""
-    from .study.store import ResultStore
-    store = ResultStore(out)
-    made = []
-    folder = store.rows_dir
-    while not folder.exists() and folder != folder.parent:
-        made.append(folder)
-        folder = folder.parent
+    """A one-line UsageError unless the study can write into ``out``, making nothing: an
+    existing folder gets a real write probe, a missing one the right to create it in its
+    nearest existing parent (the study makes it once its cluster, if any, is reached, so
+    a scheduler that cannot be reached leaves nothing behind)."""
+    import os
+    from .atomic import probe_writable
+    unwritable = f"output directory {out} is not writable"
     try:
-        store.check_writable()
+        parent = out
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+        if parent == out:
+            probe_writable(out)       # exists: a probe file, written and removed
+            return
+        if not parent.is_dir():
+            raise UsageError(f"{unwritable}: {parent} is not a directory")
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise UsageError(f"{unwritable}: no permission to create folders in {parent} "
+                             "(or a read-only file system)")
     except OSError as err:
-        raise UsageError(str(err)) from None
-    finally:
-        for folder in made:               # deepest first; one a run beside this one
-            try:                          # has filled since is left
-                folder.rmdir()
-            except OSError:
-                break
+        raise UsageError(f"{unwritable}: {err.strerror or err}") from None
 
 
 def _check_variant(name: str | None) -> None:

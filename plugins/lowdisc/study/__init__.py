@@ -68,17 +68,25 @@ def run_study(config: StudyConfig, out_dir: Path, variant: str | None = None,
             "reads samplers' wavefronts and renders progressively; scalar variants are for "
             "single renders and tests")
     with contextlib.ExitStack() as stack:
-        executor = None
+        cluster = None
         if scheduler is not None or workers is not None:
-            # the cluster first: a scheduler that cannot be reached is refused before the
-            # output folder is made (it had left an empty rows/ behind)
             from . import distributed
-            cluster = stack.enter_context(
-                distributed.Cluster(scheduler, workers, jit_threads, chosen["rgb"]))
-            executor = cluster.executor(chosen)
+
+            def reach():
+                return stack.enter_context(
+                    distributed.Cluster(scheduler, workers, jit_threads, chosen["rgb"]))
+        if scheduler is not None:
+            # a running cluster is reached before the output folder is made: one that
+            # cannot be reached had left an empty rows/ behind
+            cluster = reach()
         store = ResultStore(out_dir)
         store.check_writable()
         stack.enter_context(store.lock(note=lambda message: print(message, file=sys.stderr)))
+        if workers is not None:
+            # a LocalCluster's processes start once the folder is this run's (a second
+            # run into it waits for the lock without holding workers)
+            cluster = reach()
+        executor = cluster.executor(chosen) if cluster is not None else None
         return _run_locked(config, out_dir, store, chosen, progress, executor, jit_threads)
 
 
