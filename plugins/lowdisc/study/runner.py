@@ -234,10 +234,12 @@ def run_jobs(jobs: list[Job], store: ResultStore, variant_for: Callable[[str], s
             print(message, file=sys.stderr)
     todo, skipped = [], 0
     for group in timing_groups(jobs):
-        problems = {job.id: store.check(job.id) for job in group.jobs}
+        found = {job.id: store.inspect(job.id) for job in group.jobs}
+        problems = {jid: problem for jid, (_, problem) in found.items()}
         missing = [job for job in group.jobs if problems[job.id] is not None]
         if not missing:
-            runs = set().union(*(store.timing_runs(job.id) for job in group.jobs))
+            # the runs (timing_run tokens) the group's kept rows come from
+            runs = {row["timing_run"] for rows, _ in found.values() for row in rows}
             if len(runs) == 1:
                 skipped += len(group.jobs)
                 continue

@@ -161,10 +161,6 @@ class ResultStore:
         finally:
             os.close(fd)                      # releases the lock
 
-    def timing_runs(self, jid: str) -> set:
-        """The runs (``timing_run`` tokens) the rows of finished job ``jid`` come from."""
-        return {row["timing_run"] for row in self.get(jid)}
-
     def row_path(self, jid: str) -> Path:
         return self.rows_dir / f"{jid}.json"
 
@@ -213,16 +209,21 @@ class ResultStore:
         holds rows and every file they name reads back (EXRs and PNGs are decoded).
         Otherwise why not, one line naming the file ("rows/<id>.json is missing" for a
         job never run)."""
+        return self.inspect(jid)[1]
+
+    def inspect(self, jid: str) -> tuple[list[dict] | None, str | None]:
+        """``(rows, None)`` for a finished job ``jid`` whose files are intact, else
+        ``(None, why not)`` (``check``): one reading of its row file for both."""
         try:
             rows = self.get(jid)
         except StoreError as err:
-            return str(err)
+            return None, str(err)
         for rel in files_of(rows):
             try:
                 images.check_readable(self.root / rel)
             except images.ImageError as err:
-                return f"{rel} {err.problem}"
-        return None
+                return None, f"{rel} {err.problem}"
+        return rows, None
 
     def done(self, jid: str) -> bool:
         """Whether job ``jid`` finished with everything it wrote intact (see ``check``)."""
