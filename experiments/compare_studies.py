@@ -4,13 +4,14 @@ A refactoring of the study must not change what it computes. Run the same small 
 the code before and after (``lowdisc study ... --out A`` from a checkout of the old commit,
 ``--out B`` from the new one) and then
 
-    python experiments/compare_studies.py A B
+    .venv/bin/python experiments/compare_studies.py A B
 
 It checks that both have the same row files (``rows/*.json``: one per job id), that every
-row of ``results.json`` matches its counterpart field for field except timing fields
-(``_TIMING_WORDS``: times and their ratios, which vary run to run) and that every EXR under
-``images/`` and ``references/`` is the same bit for bit. Exits 0 when identical, 1 with a
-list of differences otherwise.
+row of ``results.json`` matches its counterpart (the same job's row of the same rank) field
+for field except the fields that depend on when and where a job ran (the study's
+``runner.TIMED_FIELDS``: times and their ratios, the run token, the machine), naming the
+fields that differ, and that every EXR under ``images/`` and ``references/`` is the same
+bit for bit. Exits 0 when identical, 1 with a list of differences otherwise.
 """
 
 from __future__ import annotations
@@ -21,17 +22,8 @@ import sys
 from pathlib import Path
 
 
-# Fields that are measured times, or ratios of them, and so differ between any two runs.
-_TIMING_WORDS = ("time", "compile", "warmup", "table_over_generated")
-
-
-def _timing(key: str) -> bool:
-    return any(word in key for word in _TIMING_WORDS)
-
-
-def _row_key(row: dict) -> str:
-    # a job writes one or more rows; its id and the row's seed (or index) identify it
-    return json.dumps({k: v for k, v in sorted(row.items()) if not _timing(k)}, sort_keys=True)
+# at most this many rows are listed per kind of difference
+_SHOWN = 10
 
 
 def _files(root: Path, pattern: str) -> dict[str, str]:
@@ -44,18 +36,30 @@ def compare(a: Path, b: Path) -> list[str]:
     rows_a, rows_b = _files(a, "rows/*.json"), _files(b, "rows/*.json")
     for name in sorted(set(rows_a) ^ set(rows_b)):
         problems.append(f"row file only in {a if name in rows_a else b}: {name}")
+    from lowdisc.study.runner import scores
     res_a = json.loads((a / "results.json").read_text())
     res_b = json.loads((b / "results.json").read_text())
     res_a = res_a["rows"] if isinstance(res_a, dict) else res_a
     res_b = res_b["rows"] if isinstance(res_b, dict) else res_b
-    keys_a = sorted(_row_key(r) for r in res_a)
-    keys_b = sorted(_row_key(r) for r in res_b)
     if len(res_a) != len(res_b):
         problems.append(f"results.json: {len(res_a)} rows against {len(res_b)}")
-    for k in sorted(set(keys_a) - set(keys_b))[:10]:
-        problems.append(f"row in {a} without an equal one in {b}: {k[:300]}")
-    for k in sorted(set(keys_b) - set(keys_a))[:10]:
-        problems.append(f"row in {b} without an equal one in {a}: {k[:300]}")
+    sa, sb = scores(res_a), scores(res_b)
+    for here, there, where in ((sa, sb, a), (sb, sa, b)):
+        only = sorted(set(here) - set(there))
+        problems += [f"row {k} of job {job} is only in {where}" for job, k in only[:_SHOWN]]
+        if len(only) > _SHOWN:
+            problems.append(f"... and {len(only) - _SHOWN} more rows only in {where}")
+    unequal = [k for k in sorted(set(sa) & set(sb)) if sa[k] != sb[k]]
+    for key in unequal[:_SHOWN]:
+        ra, rb = sa[key], sb[key]
+        absent = "<absent>"
+        fields = sorted(f for f in set(ra) | set(rb) if ra.get(f, absent) != rb.get(f, absent))
+        shown = "; ".join(f"{f}: {ra.get(f, absent)!r} against {rb.get(f, absent)!r}"
+                          for f in fields[:4])
+        problems.append(f"row {key[1]} of job {key[0]} differs in {len(fields)} field(s): "
+                        f"{shown[:400]}")
+    if len(unequal) > _SHOWN:
+        problems.append(f"... and {len(unequal) - _SHOWN} more rows that differ")
     for sub in ("images", "references"):
         ea, eb = _files(a, f"{sub}/**/*.exr"), _files(b, f"{sub}/**/*.exr")
         for name in sorted(set(ea) | set(eb)):

@@ -15,7 +15,8 @@
 #   4. a 2-spp cuda study on a LocalCluster of one worker per GPU (the study's Dask path
 #      with GPU workers).
 # Each step's tail and exit status go into the results file; the script's own exit status
-# is the first failing step's. The README says how to record the result.
+# is the first failing step's. Record the result in docs/results.md (section "GPU") and
+# in the README's GPU line, with the date, the card and the commit.
 set -uo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)

@@ -38,3 +38,22 @@ def test_mitsuba_entry_point_module_registers_on_import_and_reload():
     importlib.reload(module)
     assert mi.variant() in samplers._REGISTERED
     assert mi.load_dict({"type": "halton"}).sample_count() == 4
+
+
+def test_the_subpackages_are_reached_from_a_bare_import():
+    # as the README writes them: lowdisc.sequences.points, lowdisc.variants.set_variant,
+    # lowdisc.metrics, lowdisc.render, after `import lowdisc` alone (a fresh interpreter:
+    # this one has imported them all); and the bare import stays light
+    code = ("import sys, lowdisc\n"
+            "assert 'mitsuba' not in sys.modules and 'scipy' not in sys.modules\n"
+            "assert lowdisc.sequences.points('sobol', 4, 2).shape == (4, 2)\n"
+            "assert callable(lowdisc.variants.set_variant)\n"
+            "assert callable(lowdisc.metrics.discrepancy.l2_star_discrepancy)\n"
+            "assert callable(lowdisc.render.render_passes)\n"
+            "assert 'sequences' in dir(lowdisc)\n"
+            "try:\n    lowdisc.nope\nexcept AttributeError as err:\n"
+            "    assert \"has no attribute 'nope'\" in str(err)\n"
+            "else:\n    raise SystemExit('lowdisc.nope resolved')\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr

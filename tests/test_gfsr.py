@@ -207,7 +207,7 @@ def test_unverifiable_trinomial_is_rejected(monkeypatch):
 
 @pytest.mark.parametrize("kwargs,match", [
     (dict(trinomial=(98,)), "trinomial"),
-    (dict(trinomial="98,27"), "trinomial"),
+    (dict(trinomial="98,x"), "trinomial"),     # "98,27" is taken, as the sampler property
     (dict(trinomial=(27, 98)), "1 <= q < p"),
     (dict(trinomial=(98, 0)), "1 <= q < p"),
     (dict(trinomial=(1, 0)), "trinomial"),

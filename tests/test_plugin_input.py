@@ -188,6 +188,9 @@ def test_set_sample_count_refusals_name_the_sampler_and_the_bound():
         mi.load_dict({"type": "sobol"}).set_sample_count(2 ** 32)
     assert_names(str(err.value), "sobol sampler: sample_count must be an integer in "
                  "1..4294967295")
+    # loading states the same bound (it had said 2^32, which Mitsuba itself refuses)
+    assert_names(load_error({"type": "sobol", "sample_count": 0}),
+                 "sobol sampler: sample_count must be an integer in 1..4294967295 (Mitsuba")
     capped = mi.load_dict({"type": "sobol", "sample_count": 16, "max_sample_count": 32})
     with pytest.raises(ValueError) as err:
         capped.set_sample_count(64)

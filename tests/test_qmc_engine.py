@@ -196,3 +196,20 @@ def test_scipy_style_arguments():
     assert e.random(16).shape == (16, 2)
     with pytest.raises(ValueError, match="generator"):
         e.random(4)
+
+
+def test_family_options_take_the_samplers_forms_and_the_probe_is_quiet(recwarn):
+    # gfsr's trinomial as the sampler property writes it ("p,q") or as a pair
+    pair = sequences.points("gfsr", 8, 2, "xor", 1, trinomial=(250, 103))
+    np.testing.assert_array_equal(sequences.points("gfsr", 8, 2, "xor", 1,
+                                                   trinomial="250,103"), pair)
+    np.testing.assert_array_equal(
+        sequences.engine("gfsr", 2, seed=1, trinomial="250,103").random(8), pair)
+    for bad in ("250", "250,x", (True, 27)):
+        with pytest.raises(ValueError, match="trinomial must be a pair of integers"):
+            sequences.points("gfsr", 4, 2, trinomial=bad)
+    # the engine's one-point check of a lattice in 3D says nothing (a 1-point lattice
+    # repeats its coordinates, which a real draw does not)
+    recwarn.clear()
+    sequences.engine("lattice", 3, seed=1).random(16)
+    assert not [w for w in recwarn if "lattice" in str(w.message)]

@@ -14,6 +14,22 @@ __version__ = "0.1.0"
 
 from .tracing import free_garbage, render_guard  # noqa: E402  (see lowdisc.tracing)
 
+# The subpackages a user reaches as ``lowdisc.<name>`` after a bare ``import lowdisc``,
+# imported on first use (so that ``import lowdisc`` stays light: no Mitsuba, no SciPy).
+SUBMODULES = ("sequences", "metrics", "variants", "render", "sampling", "patterns",
+              "references", "study", "images", "benchmark_scenes", "mitsuba_plugins")
+
+
+def __getattr__(name: str):
+    if name in SUBMODULES:
+        import importlib
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(SUBMODULES))
+
 
 def register(variant: str | None = None) -> None:
     """Register every lowdisc plugin for the active Mitsuba variant (or set ``variant``)."""

@@ -527,7 +527,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description=__doc__[__doc__.index("How the study"):],
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("--full", action="store_true",
-                   help="the paper's size: 512x512, several seeds, spp 4..1024 curves")
+                   help="the paper's size: 512x512 images, several seeds, curves over 4..1024 spp")
     s.add_argument("--out", help="output directory (default results/study-quick or -full)")
     s.add_argument("--variant", help="a *_mono or *_rgb Mitsuba variant, e.g. llvm_ad_mono: "
                    "the study renders in both colour modes of its backend "
@@ -546,8 +546,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(patterns, curves, lights, tables)")
     s.add_argument("--parts", help="comma-separated parts to run "
                    "(patterns, curves, lights, adaptive, tables, scenes; default: all "
-                   "that the "
-                   "options leave something to run)")
+                   "that the options leave something to run)")
     s.add_argument("--scheduler", help="a running Dask scheduler (tcp://host:8786) to send "
                    "the study's timing groups to (default: $LOWDISC_SCHEDULER, else none: "
                    "jobs run in this process); --out must be a folder every worker sees")
@@ -568,7 +567,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seed of random and jittered (and of the paper's estimator's "
                    "boxes), 0..2^32-1 (default 0); the low-discrepancy sequences are "
                    "listed unrandomised, as in the paper")
-    q.add_argument("--out", default="results/sequences", help="output directory")
+    q.add_argument("--out", default="results/sequences",
+                   help="output directory (default results/sequences)")
     q.set_defaults(fn=cmd_sequences)
 
     i = sub.add_parser("info", help="show the Mitsuba variant choice")

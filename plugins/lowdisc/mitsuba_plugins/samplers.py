@@ -94,6 +94,15 @@ def _power_text(n: int) -> str:
     return f" (2^{n.bit_length() - 1})" if n & (n - 1) == 0 else ""
 
 
+def _count_bound(family) -> tuple[int, str]:
+    """The largest sample_count a sampler of ``family`` takes, and the words saying why:
+    the family's limit, or Mitsuba's 32-bit count below it."""
+    limit = family.count_limit
+    if limit > MITSUBA_MAX_COUNT:
+        return MITSUBA_MAX_COUNT, " (Mitsuba keeps the sample count in 32 bits)"
+    return limit, _power_text(limit)
+
+
 def _parse_table_max_mb(name: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or \
             not math.isfinite(value) or not value > 0:
@@ -196,9 +205,9 @@ def _read_properties(family: sequences.Family, props) -> dict:
     def get(key, default):
         return props[key] if key in props else default
 
-    limit = family.count_limit
+    limit, what = _count_bound(family)
     count = validation.check_int(get("sample_count", 4), f"{name} sampler: sample_count", 1,
-                              limit, what=_power_text(limit))
+                                 limit, what=what)
     scramble = get("scramble", family.default_scramble)
     if not isinstance(scramble, str) or scramble not in family.scrambles:
         raise ValueError(f"{name} sampler: scramble must be one of "
@@ -222,8 +231,8 @@ def _read_properties(family: sequences.Family, props) -> dict:
                          "look-up table holds one pixel's indices, and the blue-noise "
                          "layout reads indices across the whole image")
     max_count = validation.check_int(get("max_sample_count", 0), f"{name} sampler: "
-                                 "max_sample_count", 0, limit,
-                                 what=f"{_power_text(limit)} (0: the sample count)")
+                                 "max_sample_count", 0, family.count_limit,
+                                 what=f"{_power_text(family.count_limit)} (0: the sample count)")
     if max_count and max_count < count:
         raise ValueError(f"{name} sampler: max_sample_count ({max_count}) must be at least "
                          f"sample_count ({count})")
@@ -343,10 +352,7 @@ class LowdiscSampler:
         if self._in_base:
             return self._mitsuba_base.set_sample_count(self, spp)
         family = self.family
-        limit = family.count_limit
-        what = _power_text(limit)
-        if limit > MITSUBA_MAX_COUNT:
-            limit, what = MITSUBA_MAX_COUNT, " (Mitsuba keeps the sample count in 32 bits)"
+        limit, what = _count_bound(family)
         spp = validation.check_int(spp, f"{self._label()}: sample_count", 1, limit,
                                    what=what)
         count = self._checked_count(spp)

@@ -82,14 +82,23 @@ def is_primitive_trinomial(p: int, q: int) -> bool:
 
 
 def _params(trinomial, delay) -> tuple[int, int, int]:
-    """Validated (p, q, d)."""
+    """Validated (p, q, d). ``trinomial``: a pair of integers, or the sampler property's
+    string form "p,q" (e.g. "250,103")."""
+    given = trinomial
+    if isinstance(trinomial, str):
+        parts = trinomial.replace(",", " ").split()
+        trinomial = tuple(int(v) for v in parts) if all(v.isdigit() for v in parts) else ()
     try:
+        if isinstance(trinomial, (bool, np.bool_)) or any(
+                isinstance(v, (bool, np.bool_)) for v in trinomial):
+            raise TypeError
         p, q = (int(v) for v in trinomial)
         if (p, q) != tuple(trinomial):
             raise TypeError
     except (TypeError, ValueError):
-        raise ValueError(f"trinomial must be a pair of integers (p, q) naming x^p + x^q + 1, "
-                         f"e.g. one of {KNOWN_PRIMITIVE}; got {trinomial!r}") from None
+        raise ValueError(f"trinomial must be a pair of integers (p, q) or a string 'p,q', "
+                         f"naming x^p + x^q + 1, e.g. one of {KNOWN_PRIMITIVE}; got "
+                         f"{given!r}") from None
     if not (MIN_DEGREE <= p <= MAX_DEGREE and 1 <= q < p):
         raise ValueError(f"trinomial (p, q) needs {MIN_DEGREE} <= p <= {MAX_DEGREE} and "
                          f"1 <= q < p, got ({p}, {q}); known primitive: {KNOWN_PRIMITIVE}")

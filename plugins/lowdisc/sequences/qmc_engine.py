@@ -111,12 +111,15 @@ class Engine(qmc.QMCEngine):
         self._starts = self.extensible and "start" in taken
         # the family checks d, scramble and its options on one point; a point set's
         # options that depend on its size (a lattice generator) wait for its draws
-        try:
-            record.impl.points(1, int(d), scramble, self.seed, **options)
-        except ValueError:
-            if self.extensible or not options:
-                raise
-            record.impl.points(1, int(d), scramble, self.seed)
+        import warnings
+        with warnings.catch_warnings():   # e.g. lattice's warning about a 1-point set
+            warnings.simplefilter("ignore")
+            try:
+                record.impl.points(1, int(d), scramble, self.seed, **options)
+            except ValueError:
+                if self.extensible or not options:
+                    raise
+                record.impl.points(1, int(d), scramble, self.seed)
         super().__init__(d=int(d))
         self._draws, self._sizes, self._keyed = 0, set(), None
 
