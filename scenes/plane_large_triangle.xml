@@ -29,6 +29,8 @@
         <film type="hdrfilm">
             <integer name="width" value="$width"/>
             <integer name="height" value="$height"/>
+            <!-- a grey scene, rendered in mono variants: one channel -->
+            <string name="pixel_format" value="luminance"/>
             <rfilter type="box"/>
         </film>
     </sensor>
