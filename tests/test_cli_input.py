@@ -222,7 +222,18 @@ def test_an_output_folder_that_cannot_be_searched_is_one_line(tmp_path, capsys, 
                      str(locked / "out")])
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1, err
-    assert "is not writable: Permission denied" in err, err
+    assert "--out" in err and "cannot be used: Permission denied" in err, err
+    assert not study
+
+
+def test_an_output_folder_whose_rows_cannot_be_written_is_one_line(tmp_path, capsys, study):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "rows").write_text("a file where the study's rows/ folder goes")
+    code = cli.main(["study", "--parts", "patterns", "--size", "8", "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert f"output directory {out} is not writable" in err, err
     assert not study
 
 

@@ -127,6 +127,20 @@ def test_scipy_takes_the_engine():
     assert sobol < rand / 4
 
 
+def test_an_engine_pickles_and_copies_where_it_stands():
+    import copy
+    import pickle
+    ref = sequences.points("sobol", 12, 2, "owen", 4)
+    e = sequences.engine("sobol", 2, seed=4)
+    e.random(5)
+    for twin in (pickle.loads(pickle.dumps(e)), copy.deepcopy(e)):
+        np.testing.assert_array_equal(twin.random(7), ref[5:])
+    lat = sequences.engine("lattice", 2, seed=4)
+    first = lat.random(16)
+    again = pickle.loads(pickle.dumps(lat.reset()))
+    np.testing.assert_array_equal(again.random(16), first)
+
+
 def test_seeds():
     a = sequences.engine("sobol", 2, seed=5).random(4)
     np.testing.assert_array_equal(sequences.engine("sobol", 2, seed=5 + 2**32).random(4), a)
@@ -157,6 +171,8 @@ def test_seeds():
     ({"optimization": "random-cd"}, "optimization is not offered"),
     ({"seed": 1, "rng": 1}, "not both"),
     ({"name": "gfsr", "trinomial": "bogus"}, "trinomial"),
+    ({"name": "gfsr", "trinomial": "250,\u00b2"}, "trinomial must be a pair"),
+    ({"name": "lattice", "criterion": "bogus"}, "criterion must be one of"),
 ])
 def test_bad_input_names_the_parameter(kwargs, needle):
     kwargs = {"name": "sobol", "d": 2, "seed": 0, **kwargs}

@@ -105,6 +105,13 @@ def test_bad_input_exits_2_with_one_line_and_loses_nothing(tmp_path, capsys, arg
     assert keep.read_text() == "[]"
 
 
+def test_run_study_takes_a_scheduler_or_workers_not_both(tmp_path):
+    with pytest.raises(ValueError, match="not both"):
+        run_study(StudyConfig.quick(), tmp_path / "s", scheduler="tcp://127.0.0.1:9",
+                  workers=2)
+    assert not (tmp_path / "s").exists()
+
+
 def test_unwritable_output_dir_exits_2(tmp_path, capsys):
     blocked = tmp_path / "file"
     blocked.write_text("not a directory")

@@ -122,15 +122,14 @@ def _bounded(value: int, option: str, low: int, top: int, why: str) -> int:
 
 
 def _out_dir(text: str, option: str = "--out") -> Path:
-    """An output directory: given, and not an existing file (writability is checked last,
-    as it creates the directory)."""
+    """An output directory: given, and not an existing file (writability is checked last:
+    ``_check_writable``)."""
     out = Path(_text(text, option))
     try:
         if out.exists() and not out.is_dir():
             raise UsageError(f"{option} {out} is a file, not a directory")
     except OSError as err:        # e.g. a parent folder without search permission
-        raise UsageError(f"output directory {out} is not writable: "
-                         f"{err.strerror or err}") from None
+        raise UsageError(f"{option} {out} cannot be used: {err.strerror or err}") from None
     return out
 
 
@@ -455,7 +454,10 @@ def _check_writable(out: Path) -> None:
         while not parent.exists() and parent != parent.parent:
             parent = parent.parent
         if parent == out:
-            probe_writable(out)       # exists: a probe file, written and removed
+            # exists: a probe file, written and removed, in rows/ if that exists (it
+            # must be a folder the study can write), else in the folder itself
+            rows = out / "rows"
+            probe_writable(rows if rows.exists() or rows.is_symlink() else out)
             return
         if not parent.is_dir():
             raise UsageError(f"{unwritable}: {parent} is not a directory")

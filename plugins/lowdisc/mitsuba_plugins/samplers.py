@@ -68,7 +68,8 @@ def __getattr__(attr: str):
 
 
 def count_limit(name: str) -> int:
-    """The largest sample_count / max_sample_count sampler ``name`` accepts."""
+    """The largest max_sample_count sampler ``name`` accepts (its family's limit;
+    sample_count stops at Mitsuba's 32-bit bound below it: ``_count_bound``)."""
     return sequences.record(name).count_limit
 
 

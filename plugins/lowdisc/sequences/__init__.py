@@ -55,6 +55,10 @@ def __getattr__(attr: str):
     raise AttributeError(f"module {__name__!r} has no attribute {attr!r}")
 
 
+def __dir__():
+    return sorted(set(globals()) | {"NAMES", "SAMPLER_NAMES", "engine", "Engine"})
+
+
 def record(name: str) -> Family:
     """The registry record of sequence family ``name``."""
     return families.get(name)

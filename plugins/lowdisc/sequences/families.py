@@ -238,7 +238,7 @@ def _parse_trinomial(value, label):
     form = "two integers 'p,q' (e.g. '98,27')"
     if isinstance(value, str):
         parts = value.replace(",", " ").split()
-        if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+        if len(parts) != 2 or not all(p.isascii() and p.isdigit() for p in parts):
             raise ValueError(f"{label} must be {form}, got {value!r}")
         return (int(parts[0]), int(parts[1]))
     try:

@@ -87,7 +87,10 @@ def _params(trinomial, delay) -> tuple[int, int, int]:
     given = trinomial
     if isinstance(trinomial, str):
         parts = trinomial.replace(",", " ").split()
-        trinomial = tuple(int(v) for v in parts) if all(v.isdigit() for v in parts) else ()
+        # ASCII digits only: str.isdigit() also takes digits int() refuses or reads
+        # from other scripts
+        ascii_digits = all(v.isascii() and v.isdigit() for v in parts)
+        trinomial = tuple(int(v) for v in parts) if ascii_digits else ()
     try:
         if isinstance(trinomial, (bool, np.bool_)) or any(
                 isinstance(v, (bool, np.bool_)) for v in trinomial):

@@ -97,7 +97,7 @@ class Engine(qmc.QMCEngine):
                 raise ValueError(f"engine({record.name!r}) takes no option {unknown[0]!r}; "
                                  f"its options: {', '.join(known) or 'none'}")
         backends.check_backend(backend)
-        self.name, self.record = record.name, record
+        self.name = record.name
         default = getattr(record.impl, "DEFAULT_SCRAMBLE", "none")
         # SciPy's scramble=True / False: the family's default / the plain construction
         if scramble is None or scramble is True:
@@ -117,11 +117,19 @@ class Engine(qmc.QMCEngine):
             try:
                 record.impl.points(1, int(d), scramble, self.seed, **options)
             except ValueError:
-                if self.extensible or not options:
+                # a point set's size-dependent option (a lattice generator: 1..N - 1)
+                # has no bound at one point; every other option is checked here
+                sized = {k: v for k, v in options.items() if k != "generator"}
+                if self.extensible or sized == options:
                     raise
-                record.impl.points(1, int(d), scramble, self.seed)
+                record.impl.points(1, int(d), scramble, self.seed, **sized)
         super().__init__(d=int(d))
         self._draws, self._sizes, self._keyed = 0, set(), None
+
+    @property
+    def record(self):
+        """The family's registry record (looked up, not kept: the engine pickles)."""
+        return families.get(self.name)
 
     def __repr__(self) -> str:
         extra = "".join(f", {k}={v!r}" for k, v in self.options.items())
@@ -180,7 +188,8 @@ class Engine(qmc.QMCEngine):
 
     def fast_forward(self, n) -> "Engine":
         """Skip ``n`` points of a sequence without computing them (one point, the last
-        skipped, checks that the sequence reaches that far); refused for point sets,
+        skipped, checks that the sequence reaches that far, where the family's points()
+        can start anywhere; otherwise the next draw finds out); refused for point sets,
         which have no order to skip in."""
         n = validation.check_int(n, "n", 0)
         if not self.extensible:

@@ -67,6 +67,9 @@ def run_study(config: StudyConfig, out_dir: Path, variant: str | None = None,
             f"the study needs a JIT variant (llvm_ad_* or cuda_ad_*), not {scalar[0]}: it "
             "reads samplers' wavefronts and renders progressively; scalar variants are for "
             "single renders and tests")
+    if scheduler is not None and workers is not None:
+        raise ValueError("give scheduler (a running cluster, with workers of its own) or "
+                         "workers (a LocalCluster started here), not both")
     with contextlib.ExitStack() as stack:
         cluster = None
         if scheduler is not None or workers is not None:
