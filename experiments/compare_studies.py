@@ -49,11 +49,15 @@ def compare(a: Path, b: Path) -> list[str]:
         problems += [f"row {k} of job {job} is only in {where}" for job, k in only[:_SHOWN]]
         if len(only) > _SHOWN:
             problems.append(f"... and {len(only) - _SHOWN} more rows only in {where}")
-    unequal = [k for k in sorted(set(sa) & set(sb)) if sa[k] != sb[k]]
+    absent = "<absent>"
+
+    def differing(ra, rb):     # compared as JSON text: a NaN equals a NaN
+        return sorted(f for f in set(ra) | set(rb)
+                      if json.dumps(ra.get(f, absent)) != json.dumps(rb.get(f, absent)))
+    unequal = [k for k in sorted(set(sa) & set(sb)) if differing(sa[k], sb[k])]
     for key in unequal[:_SHOWN]:
         ra, rb = sa[key], sb[key]
-        absent = "<absent>"
-        fields = sorted(f for f in set(ra) | set(rb) if ra.get(f, absent) != rb.get(f, absent))
+        fields = differing(ra, rb)
         shown = "; ".join(f"{f}: {ra.get(f, absent)!r} against {rb.get(f, absent)!r}"
                           for f in fields[:4])
         problems.append(f"row {key[1]} of job {key[0]} differs in {len(fields)} field(s): "

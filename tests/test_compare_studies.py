@@ -37,9 +37,9 @@ def row(job, rmse, run="r1", host="h1", time=1.0):
 
 
 def test_two_runs_of_one_study_are_identical(compare, tmp_path, capsys):
-    a = study(tmp_path / "a", [row("j1", 0.5), row("j1", 0.25), row("j2", 0.1)])
+    a = study(tmp_path / "a", [row("j1", 0.5), row("j1", 0.25), row("j2", float("nan"))])
     b = study(tmp_path / "b", [row("j1", 0.5, "r2", "h2", 2.0), row("j1", 0.25, "r2"),
-                               row("j2", 0.1, "r3", time=3.0)])
+                               row("j2", float("nan"), "r3", time=3.0)])
     assert compare.compare(a, b) == []
     assert compare.main([str(a), str(b)]) == 0
     assert "identical: 2 row files, 1 EXRs compared" in capsys.readouterr().out
