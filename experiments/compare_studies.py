@@ -51,9 +51,12 @@ def compare(a: Path, b: Path) -> list[str]:
             problems.append(f"... and {len(only) - _SHOWN} more rows only in {where}")
     absent = "<absent>"
 
-    def differing(ra, rb):     # compared as JSON text: a NaN equals a NaN
+    def text(value):
+        return json.dumps(value, sort_keys=True)
+
+    def differing(ra, rb):     # compared as JSON text: a NaN equals a NaN; 1 and 1.0 differ
         return sorted(f for f in set(ra) | set(rb)
-                      if json.dumps(ra.get(f, absent)) != json.dumps(rb.get(f, absent)))
+                      if text(ra.get(f, absent)) != text(rb.get(f, absent)))
     unequal = [k for k in sorted(set(sa) & set(sb)) if differing(sa[k], sb[k])]
     for key in unequal[:_SHOWN]:
         ra, rb = sa[key], sb[key]

@@ -233,7 +233,8 @@ def test_an_output_folder_whose_rows_cannot_be_written_is_one_line(tmp_path, cap
     code = cli.main(["study", "--parts", "patterns", "--size", "8", "--out", str(out)])
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1, err
-    assert f"output directory {out} is not writable" in err, err
+    assert f"output directory {out} is not writable: {out / 'rows'} is not a directory" \
+        in err, err
     assert not study
 
 

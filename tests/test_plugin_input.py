@@ -283,6 +283,9 @@ def test_huge_technique_sample_counts_are_refused_up_front():
      ("lowdisc_direct: light_sampling must be one of",)),
     ({"type": "lattice", "criterion": 5}, ("lattice sampler: criterion must be one of", "got 5")),
     ({"type": "gfsr", "trinomial": "98.5,27"}, ("gfsr sampler: trinomial must be",)),
+    # digits int() refuses, or reads from another script, are not taken either
+    ({"type": "gfsr", "trinomial": "98,\u00b2"}, ("gfsr sampler: trinomial must be",)),
+    ({"type": "gfsr", "trinomial": "\u0669\u0668,27"}, ("gfsr sampler: trinomial must be",)),
     ({"type": "gfsr", "trinomial": "0,0"}, ("gfsr sampler: trinomial (p, q) needs",)),
     ({"type": "sobol", "scramble": 5}, ("sobol sampler: scramble must be one of",)),
     ({"type": "sobol", "table": 1}, ("sobol sampler: table must be a boolean",)),

@@ -141,6 +141,15 @@ def test_an_engine_pickles_and_copies_where_it_stands():
     np.testing.assert_array_equal(again.random(16), first)
 
 
+def test_an_engine_of_an_unregistered_family_says_so_when_restored(with_toy, monkeypatch):
+    import pickle
+    blob = pickle.dumps(sequences.engine("toy", 2, seed=1))
+    monkeypatch.setattr(families, "_REGISTRY", {k: v for k, v in families._REGISTRY.items()
+                                                if k != "toy"})
+    with pytest.raises(ValueError, match="register the family in this process first"):
+        pickle.loads(blob)
+
+
 def test_seeds():
     a = sequences.engine("sobol", 2, seed=5).random(4)
     np.testing.assert_array_equal(sequences.engine("sobol", 2, seed=5 + 2**32).random(4), a)
@@ -173,6 +182,7 @@ def test_seeds():
     ({"name": "gfsr", "trinomial": "bogus"}, "trinomial"),
     ({"name": "gfsr", "trinomial": "250,\u00b2"}, "trinomial must be a pair"),
     ({"name": "lattice", "criterion": "bogus"}, "criterion must be one of"),
+    ({"name": "lattice", "generator": 5, "criterion": "bogus"}, "criterion must be one of"),
 ])
 def test_bad_input_names_the_parameter(kwargs, needle):
     kwargs = {"name": "sobol", "d": 2, "seed": 0, **kwargs}

@@ -454,10 +454,14 @@ def _check_writable(out: Path) -> None:
         while not parent.exists() and parent != parent.parent:
             parent = parent.parent
         if parent == out:
-            # exists: a probe file, written and removed, in rows/ if that exists (it
-            # must be a folder the study can write), else in the folder itself
+            # exists: a probe file, written and removed, in the folder and in its rows/
+            # if that exists (the study writes both)
+            probe_writable(out)
             rows = out / "rows"
-            probe_writable(rows if rows.exists() or rows.is_symlink() else out)
+            if rows.exists() or rows.is_symlink():
+                if not rows.is_dir():
+                    raise UsageError(f"{unwritable}: {rows} is not a directory")
+                probe_writable(rows)
             return
         if not parent.is_dir():
             raise UsageError(f"{unwritable}: {parent} is not a directory")

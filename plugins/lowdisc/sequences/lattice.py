@@ -453,6 +453,9 @@ shuffle_index = hashing.permute_index
 
 DEFAULT_SCRAMBLE = "shift"
 EXTENSIBLE = False
+# options whose bounds depend on the set's size N (a generator is 1..N - 1):
+# lowdisc.sequences.engine checks them at each draw, not when it is made
+SIZED_OPTIONS = ("generator",)
 
 
 def check_count(n: int, generator=None, criterion=None, **params) -> int:

@@ -117,14 +117,25 @@ class Engine(qmc.QMCEngine):
             try:
                 record.impl.points(1, int(d), scramble, self.seed, **options)
             except ValueError:
-                # a point set's size-dependent option (a lattice generator: 1..N - 1)
-                # has no bound at one point; every other option is checked here
-                sized = {k: v for k, v in options.items() if k != "generator"}
-                if self.extensible or sized == options:
+                # a point set's size-dependent options (its module's SIZED_OPTIONS, as a
+                # lattice generator: 1..N - 1) have no bound at one point; every other
+                # option is checked here
+                sized = getattr(record.impl, "SIZED_OPTIONS", ())
+                rest = {k: v for k, v in options.items() if k not in sized}
+                if self.extensible or rest == options:
                     raise
-                record.impl.points(1, int(d), scramble, self.seed, **sized)
+                record.impl.points(1, int(d), scramble, self.seed, **rest)
         super().__init__(d=int(d))
         self._draws, self._sizes, self._keyed = 0, set(), None
+
+    def __setstate__(self, state):
+        # an unpickled engine needs its family registered in this process
+        self.__dict__.update(state)
+        try:
+            families.get(self.name)
+        except (KeyError, ValueError) as err:
+            raise ValueError(f"cannot restore an engine of family {self.name!r}: {err} "
+                             "(register the family in this process first)") from None
 
     @property
     def record(self):
