@@ -356,6 +356,34 @@ def test_two_studies_into_one_folder_at_once(tmp_path, variant, capsys):
     assert (ran, skipped, err) == (0, 4, "")
 
 
+def test_a_waiter_names_the_holder_even_while_it_writes_its_number(tmp_path):
+    """The holder writes its number just after taking the lock: a second run that reads
+    the file in between found it empty and said "process ?" (seen in CI). It reads again
+    until the number is there; an old, longer number never shows through."""
+    import os
+    import threading
+    path = tmp_path / store.LOCK_NAME
+    path.write_bytes(b"")
+    fd = os.open(path, os.O_RDWR)
+    try:
+        late = threading.Timer(0.1, lambda: os.pwrite(fd, b"4242\n", 0))
+        late.start()
+        assert store._holder(fd) == "4242"
+        late.join()
+        reader = os.open(path, os.O_RDONLY)
+        assert store._holder(reader, wait_s=0) == "4242"
+        os.close(reader)
+        os.ftruncate(fd, 0)
+        assert store._holder(fd, wait_s=0.05) == "unknown"
+    finally:
+        os.close(fd)
+    root = tmp_path / "s"
+    root.mkdir()
+    (root / store.LOCK_NAME).write_text("1234567\n")       # a longer number from before
+    with store.ResultStore(root).lock():
+        assert (root / store.LOCK_NAME).read_text() == f"{os.getpid()}\n"
+
+
 def test_a_lock_file_another_user_made_is_locked_read_only(tmp_path, monkeypatch):
     """In a shared folder the lock file may be another user's (mode 0644): the lock is
     then taken on a read-only descriptor, and it still excludes a second holder."""

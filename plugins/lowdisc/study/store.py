@@ -92,6 +92,18 @@ def job_id(**fields) -> str:
     return f"{head}-{digest}" if head else digest
 
 
+def _holder(fd: int, wait_s: float = 1.0) -> str:
+    """The process number on the first line of a held lock file. A holder writes it just
+    after taking the lock (a new lock file is empty until then), so an empty file is read
+    again for up to ``wait_s`` seconds; then "unknown"."""
+    deadline = time.monotonic() + wait_s
+    while True:
+        first = os.pread(fd, 64, 0).decode(errors="replace").split("\n")[0].strip()
+        if first or time.monotonic() >= deadline:
+            return first or "unknown"
+        time.sleep(0.02)
+
+
 class ResultStore:
     """The rows of one study directory."""
 
@@ -145,9 +157,9 @@ class ResultStore:
                 try:
                     fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
                 except BlockingIOError:
-                    holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
                     say(f"lowdisc: waiting for the study running into {self.root} "
-                        f"(process {holder}) to finish; then the jobs it finished are kept")
+                        f"(process {_holder(fd)}) to finish; then the jobs it finished are "
+                        "kept")
                     fcntl.flock(fd, fcntl.LOCK_EX)
             except OSError as err:            # e.g. ENOLCK: a file system without locks
                 say(f"lowdisc: note: cannot lock {path} ({err.strerror or err}); do not run "
@@ -155,8 +167,11 @@ class ResultStore:
                 yield self
                 return
             if writable:
-                os.ftruncate(fd, 0)
-                os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+                # the number first, then the cut: a waiter reading the file meanwhile
+                # finds this process's number on its first line, never an empty file
+                mine = f"{os.getpid()}\n".encode()
+                os.pwrite(fd, mine, 0)
+                os.ftruncate(fd, len(mine))
             yield self
         finally:
             os.close(fd)                      # releases the lock
