@@ -128,3 +128,20 @@ def test_sequences_command_writes_table_and_plot(tmp_path, capsys):
     assert len(lines) == 1 + 7 * 2
     assert (tmp_path / "sequences.png").stat().st_size > 1000
     assert "sobol" in out and "jittered" in out
+
+
+def test_progress_logs_one_line_per_finished_job_without_a_terminal():
+    import io
+    from lowdisc.study.runner import Progress
+    log = io.StringIO()
+    bar = Progress(3, stream=log)
+    bar.show(0, "job a")            # started
+    bar.show(1, "job a")            # finished
+    bar.show(1, "job b")            # started
+    bar.note("a note")
+    bar.show(2, "job b")
+    bar.close()
+    lines = log.getvalue().splitlines()
+    assert [line.split("]")[1].split()[0] for line in lines if "]" in line] == \
+        ["0/3", "1/3", "2/3"]
+    assert lines[2] == "a note" and len(lines) == 4

@@ -189,14 +189,20 @@ def run_serial(groups: list[Group], store: ResultStore, variant_for, started, fi
 
 
 class Progress:
-    """A one-line progress bar on stderr (a plain log when stderr is not a terminal)."""
+    """A one-line progress bar on stderr; when stderr is not a terminal, a plain log of
+    one line per count reached (a job's start, which the bar shows, is left out there)."""
 
     def __init__(self, total: int, stream=sys.stderr, width: int = 28):
         self.total, self.stream, self.width = total, stream, width
         self.start = time.perf_counter()
         self.tty = hasattr(stream, "isatty") and stream.isatty()
+        self.logged = -1
 
     def show(self, done: int, text: str) -> None:
+        if not self.tty:
+            if done <= self.logged:
+                return
+            self.logged = done
         frac = done / self.total if self.total else 1.0
         bar = "#" * int(frac * self.width)
         elapsed = time.perf_counter() - self.start
