@@ -28,6 +28,18 @@ def pytest_configure(config):
                                     "CUDA device here; unset it to test on llvm")
 
 
+def load_script(name: str):
+    """The module of ``experiments/<name>.py`` (scripts are not a package), for the tests
+    of their pure parts."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "experiments" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"{name}_script", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def jit_variant(colour: str) -> str:
     """The JIT variant of the tests' backend in ``colour`` (mono, rgb, spectral)."""
     return f"{JIT_BACKEND}_ad_{colour}"

@@ -3,21 +3,15 @@ relabels them (a swap in one go), and a label whose meaning the rows contradict,
 that do not record it, are said on stderr rather than scored under today's meaning
 silently."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
-
-SCRIPT = Path(__file__).resolve().parents[1] / "experiments" / "bench_scenes.py"
+from conftest import load_script
 
 
 @pytest.fixture(scope="module")
 def bench():
-    spec = importlib.util.spec_from_file_location("bench_scenes_script", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("bench_scenes")
 
 
 def row(sampler, rmse, **meaning):

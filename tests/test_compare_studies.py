@@ -3,21 +3,16 @@ differ only where a run differs from any other (times, the run token, the machin
 identical; a changed score, a missing row or a changed EXR is a difference that names the
 field or file."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
-
-SCRIPT = Path(__file__).resolve().parents[1] / "experiments" / "compare_studies.py"
+from conftest import load_script
 
 
 @pytest.fixture(scope="module")
 def compare():
-    spec = importlib.util.spec_from_file_location("compare_studies_script", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("compare_studies")
 
 
 def study(root: Path, rows: list[dict], exr: bytes = b"exr") -> Path:

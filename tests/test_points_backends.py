@@ -176,6 +176,9 @@ def test_zero_points_take_options_that_depend_on_the_count():
     assert sequences.points("lattice", 0, 2, generator=3).shape == (0, 2)
     with pytest.raises(TypeError):                # an unknown option is still unknown
         sequences.points("lattice", 0, 2, bogus=3)
+    # and an option beside it that does not depend on the count is still checked
+    with pytest.raises(ValueError, match="criterion must be one of"):
+        sequences.points("lattice", 0, 2, generator=3, criterion="bogus")
 
 
 def test_bad_environment_is_refused(monkeypatch):

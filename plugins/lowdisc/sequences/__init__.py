@@ -97,23 +97,33 @@ def points(name: str, n: int, dim: int = 2, scramble: str = "none", seed: int = 
     rec = families.get(name)
     if n == 0:
         # an empty (0, dim) array, as scipy.stats.qmc's random(0), from every family
-        # (some refuse a set of 0 points). dim, scramble and seed are checked as for a
-        # set of one point; an option whose bounds depend on the set's size (a lattice
-        # generator, 1..N - 1) has none to be checked against
-        import warnings
-        with warnings.catch_warnings():   # e.g. lattice's warning about a 1-point set
-            warnings.simplefilter("ignore")
-            try:
-                rec.impl.points(1, dim, scramble, seed, **options)
-            except ValueError:
-                if not options:
-                    raise
-                rec.impl.points(1, dim, scramble, seed)
+        # (some refuse a set of 0 points), its arguments checked as for one point
+        check_on_one_point(rec, dim, scramble, seed, options)
         return np.empty((0, dim), dtype=np.float64)
     if kind == "numpy" or not rec.kernel_points:
         return rec.impl.points(n, dim, scramble, seed, **options)
     count, columns = rec.impl.point_columns(n, dim, scramble, seed, **options)
     return backends.kernel_points(columns, count, dim, seed, kind)
+
+
+def check_on_one_point(rec: Family, dim: int, scramble: str, seed: int,
+                       options: dict) -> None:
+    """Check ``dim``, ``scramble``, ``seed`` and the family's ``options`` by computing one
+    point (the family's own errors, without its warnings about a 1-point set). Options
+    whose bounds depend on the set's size (the module's ``SIZED_OPTIONS``: a lattice
+    generator, 1..N - 1) have no bound at one point and are left out if they fail there;
+    what ``points(n=0)`` and ``engine`` check before any real set is made."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            rec.impl.points(1, dim, scramble, seed, **options)
+        except ValueError:
+            sized = getattr(rec.impl, "SIZED_OPTIONS", ())
+            rest = {k: v for k, v in options.items() if k not in sized}
+            if rest == options:
+                raise
+            rec.impl.points(1, dim, scramble, seed, **rest)
 
 
 def backend(requested: str | None = None, n: int | None = None) -> str:

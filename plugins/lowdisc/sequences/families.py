@@ -237,10 +237,10 @@ def names(sampler: bool = False) -> tuple[str, ...]:
 def _parse_trinomial(value, label):
     form = "two integers 'p,q' (e.g. '98,27')"
     if isinstance(value, str):
-        parts = value.replace(",", " ").split()
-        if len(parts) != 2 or not all(p.isascii() and p.isdigit() for p in parts):
+        pair = gfsr.trinomial_from_text(value)
+        if pair is None:
             raise ValueError(f"{label} must be {form}, got {value!r}")
-        return (int(parts[0]), int(parts[1]))
+        return pair
     try:
         parts = tuple(value)
     except TypeError:

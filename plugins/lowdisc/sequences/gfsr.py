@@ -81,16 +81,22 @@ def is_primitive_trinomial(p: int, q: int) -> bool:
     return all(gf2.power_of_x(order // r, p, q) != 1 for r in factors)
 
 
+def trinomial_from_text(text: str) -> tuple[int, ...] | None:
+    """The integers of a trinomial written "p,q" (or "p q"), or None unless it is two
+    numbers of ASCII digits (str.isdigit() also takes digits int() refuses or reads from
+    other scripts). Shared by ``points`` and the sampler's ``trinomial`` property."""
+    parts = text.replace(",", " ").split()
+    if len(parts) != 2 or not all(v.isascii() and v.isdigit() for v in parts):
+        return None
+    return tuple(int(v) for v in parts)
+
+
 def _params(trinomial, delay) -> tuple[int, int, int]:
     """Validated (p, q, d). ``trinomial``: a pair of integers, or the sampler property's
     string form "p,q" (e.g. "250,103")."""
     given = trinomial
     if isinstance(trinomial, str):
-        parts = trinomial.replace(",", " ").split()
-        # ASCII digits only: str.isdigit() also takes digits int() refuses or reads
-        # from other scripts
-        ascii_digits = all(v.isascii() and v.isdigit() for v in parts)
-        trinomial = tuple(int(v) for v in parts) if ascii_digits else ()
+        trinomial = trinomial_from_text(trinomial) or ()
     try:
         if isinstance(trinomial, (bool, np.bool_)) or any(
                 isinstance(v, (bool, np.bool_)) for v in trinomial):

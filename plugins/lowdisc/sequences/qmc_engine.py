@@ -110,21 +110,9 @@ class Engine(qmc.QMCEngine):
         self.extensible = bool(getattr(record.impl, "EXTENSIBLE", False))
         self._starts = self.extensible and "start" in taken
         # the family checks d, scramble and its options on one point; a point set's
-        # options that depend on its size (a lattice generator) wait for its draws
-        import warnings
-        with warnings.catch_warnings():   # e.g. lattice's warning about a 1-point set
-            warnings.simplefilter("ignore")
-            try:
-                record.impl.points(1, int(d), scramble, self.seed, **options)
-            except ValueError:
-                # a point set's size-dependent options (its module's SIZED_OPTIONS, as a
-                # lattice generator: 1..N - 1) have no bound at one point; every other
-                # option is checked here
-                sized = getattr(record.impl, "SIZED_OPTIONS", ())
-                rest = {k: v for k, v in options.items() if k not in sized}
-                if self.extensible or rest == options:
-                    raise
-                record.impl.points(1, int(d), scramble, self.seed, **rest)
+        # size-dependent options (SIZED_OPTIONS) wait for its draws
+        from . import check_on_one_point
+        check_on_one_point(record, int(d), scramble, self.seed, options)
         super().__init__(d=int(d))
         self._draws, self._sizes, self._keyed = 0, set(), None
 

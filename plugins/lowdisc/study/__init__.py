@@ -72,23 +72,19 @@ def run_study(config: StudyConfig, out_dir: Path, variant: str | None = None,
                          "workers (a LocalCluster started here), not both")
     with contextlib.ExitStack() as stack:
         cluster = None
-        if scheduler is not None or workers is not None:
-            from . import distributed
-
-            def reach():
-                return stack.enter_context(
-                    distributed.Cluster(scheduler, workers, jit_threads, chosen["rgb"]))
         if scheduler is not None:
             # a running cluster is reached before the output folder is made: one that
             # cannot be reached had left an empty rows/ behind
-            cluster = reach()
+            from .distributed import Cluster
+            cluster = stack.enter_context(Cluster(scheduler, None, jit_threads, chosen["rgb"]))
         store = ResultStore(out_dir)
         store.check_writable()
         stack.enter_context(store.lock(note=lambda message: print(message, file=sys.stderr)))
         if workers is not None:
             # a LocalCluster's processes start once the folder is this run's (a second
             # run into it waits for the lock without holding workers)
-            cluster = reach()
+            from .distributed import Cluster
+            cluster = stack.enter_context(Cluster(None, workers, jit_threads, chosen["rgb"]))
         executor = cluster.executor(chosen) if cluster is not None else None
         return _run_locked(config, out_dir, store, chosen, progress, executor, jit_threads)
 
